@@ -1,0 +1,70 @@
+//! One contact of the full law: Pasha 2014 normal force + dashpot + tangential spring
+//! with sliding limit + rolling torque, composed with explicit data flow.
+
+use super::damping::dashpot;
+use super::kinematics::ContactKinematics;
+use super::pasha2014::{Branch, PashaNormal};
+use super::rolling::rolling_resistance;
+use super::tangential::spring_force;
+use crate::materials::ContactParams;
+use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Per-contact history: created on first touch, deleted on detachment, checkpointed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContactHistory {
+    /// Largest overlap reached, δ_max [m].
+    pub delta_max: f64,
+    /// Tangential spring δ_t [m], seen from particle i (the lower storage slot).
+    pub spring: Vec3,
+}
+
+/// What one contact exerts on particle i this step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactOutput {
+    /// Total force on i (normal incl. damping + tangential) [N].
+    pub force: Vec3,
+    /// Tangential part of `force` [N] (the only part with a lever arm).
+    pub tangential: Vec3,
+    /// Elasto-plastic normal force without damping [N] (> 0 repulsive).
+    pub normal: f64,
+    /// Rolling resistance magnitude m [N]: torque −m·R_i·axis on i, +m·R_j·axis on j.
+    pub roll: f64,
+    /// Unit axis of the relative rotation (zero if none).
+    pub roll_axis: Vec3,
+    /// False when the contact record must be deleted.
+    pub alive: bool,
+}
+
+/// Evaluate one existing contact. `r_eff` R* [m], `m_eff` m* [kg], `lever` R_i/I_i + R_j/I_j
+/// [1/(kg·m)], `dt` [s]. Updates `h` (δ_max and the tangential spring).
+#[inline]
+pub fn evaluate(
+    p: &ContactParams,
+    k: &ContactKinematics,
+    r_eff: f64,
+    m_eff: f64,
+    lever: f64,
+    dt: f64,
+    h: &mut ContactHistory,
+) -> ContactOutput {
+    let law = PashaNormal { k_p: p.k_p, k_e: p.k_e, k_cp: p.k_cp, f_ce: p.f_ce_per_r * r_eff };
+    let n = law.force(k.overlap, &mut h.delta_max);
+    if n.branch == Branch::Detached {
+        // Branch 4: no force, friction, damping or rolling; the spring is reset.
+        h.spring = Vec3::ZERO;
+        return ContactOutput { alive: !n.delete, ..Default::default() };
+    }
+    // SPEC §2.3 dashpot, added to the elasto-plastic force while attached.
+    let mut f_normal = n.force + dashpot(p.beta, p.k_e, m_eff) * k.v_n;
+    if !p.tensile {
+        f_normal = f_normal.max(0.0); // walls: the normal force never becomes tensile
+    }
+    // SPEC §2.2 / paper Eq 7: sliding limit μ(|f_n| + 2|f_cp|), elasto-plastic force only.
+    let limit = p.mu * (n.force.abs() + 2.0 * n.pull_off.abs());
+    let c_t = dashpot(p.beta, p.k_t, m_eff);
+    let tangential = spring_force(&mut h.spring, k.normal, k.v_t, dt, p.k_t, c_t, limit);
+    // SPEC §2.4 rolling torque.
+    let (roll, roll_axis) = rolling_resistance(p.mu_r, n.force.abs(), k.omega_rel, dt, lever);
+    ContactOutput { force: k.normal * f_normal + tangential, tangential, normal: n.force, roll, roll_axis, alive: true }
+}

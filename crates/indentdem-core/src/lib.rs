@@ -1,0 +1,40 @@
+//! # indentdem-core
+//!
+//! A discrete element method (DEM) engine for cohesive spheres, written for the
+//! virtual ball-indentation tester of the paper by Pasha, Hare, Hassanpour and
+//! Ghadiri (2015), "Numerical analysis of strain rate sensitivity in ball
+//! indentation on cohesive powder beds".
+//!
+//! Pure Rust: this crate never imports PyO3. Units are SI everywhere
+//! (m, kg, s, N, Pa). The physics is documented in `docs/theory/` of the
+//! repository and in each module; the step order is in [`world::World::step`].
+//!
+//! Modules:
+//! - [`contact`]: the contact law (Pasha 2014 normal force, dashpot,
+//!   tangential spring, rolling torque) as small pure functions;
+//! - [`materials`]: interaction parameters, resolved once per pair of materials;
+//! - [`particles`]: the structure-of-arrays particle store;
+//! - [`walls`]: analytic walls (plane, inner cylinder, sphere) and their loads;
+//! - [`neighbor`]: cell grid and the half pair list with per-contact history;
+//! - [`world`]: the state of one simulation and its time step;
+//! - [`checkpoint`]: versioned snapshots and the state digest;
+//! - [`generate`]: seeded non-overlapping placement of particles;
+//! - [`reference`]: a slow O(N²) force oracle for tests.
+
+pub mod checkpoint;
+pub mod contact;
+pub mod counters;
+pub mod error;
+pub mod generate;
+pub mod integrate;
+pub mod materials;
+pub mod math;
+pub mod neighbor;
+pub mod particles;
+pub mod reference;
+pub mod timestep;
+pub mod walls;
+pub mod world;
+
+pub use error::{Error, Result};
+pub use math::{Real, Vec3};

@@ -1,0 +1,8 @@
+//! Neighbour search: a uniform cell grid (broad phase) and a half pair list with a
+//! skin (Verlet list) that stores each pair's contact history next to it.
+
+pub mod grid;
+pub mod pairs;
+
+pub use grid::CellGrid;
+pub use pairs::{Pair, PairList};

@@ -1,0 +1,756 @@
+//! [`World`]: all state of one simulation, and its time step.
+//!
+//! # Step order ([`World::step`])
+//! 1. first half kick and drift of the particles (`integrate::kick_drift`), with the
+//!    instability guard (non-finite state, particle outside the domain box);
+//! 2. walls advance by their velocity;
+//! 3. neighbour-list rebuild if any particle moved more than half the skin since the
+//!    last build, or a wall did, or walls changed (with spatial sorting of the slots);
+//!    contact histories are carried over by particle id;
+//! 4. particle–particle contact forces, one pass over the pair list (in parallel),
+//!    outputs stored next to each pair;
+//! 5. particle–wall contact forces, one pass per wall over its candidates;
+//! 6. gather: every particle sums its own contacts in a fixed order (forward pairs,
+//!    reverse pairs, then walls in wall order), and wall loads are summed in slot order;
+//! 7. second half kick, with the guard (non-finite or runaway velocities).
+//!
+//! Every reduction has a fixed order, so results are bitwise identical for any number
+//! of threads.
+
+use crate::contact::{self, kinematics, ContactHistory};
+use crate::counters::{Lap, StageCounters};
+use crate::error::{require_finite_vec, require_positive, Error, Result};
+use crate::integrate::{self, Found, Problem};
+use crate::materials::{MaterialTable, WallMaterial};
+use crate::math::Vec3;
+use crate::neighbor::{CellGrid, Pair, PairList};
+use crate::particles::{ParticleInit, Particles};
+use crate::timestep;
+use crate::walls::{Wall, WallContact, WallLoad, WallShape};
+use rand_chacha::rand_core::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Global settings of a simulation (SI units).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorldConfig {
+    /// Lower corner of the domain box [m]; a particle leaving the box stops the run.
+    pub domain_lo: Vec3,
+    /// Upper corner of the domain box [m].
+    pub domain_hi: Vec3,
+    /// Gravitational acceleration [m/s²] (SPEC: 9.81 along −z).
+    pub gravity: Vec3,
+    /// Time step Δt [s].
+    pub dt: f64,
+    /// Neighbour-list skin [m]: pairs closer than r_i + r_j + skin are listed.
+    pub skin: f64,
+    /// Spatially sort the particles every this many rebuilds (0 = never).
+    pub sort_every: u32,
+}
+
+impl WorldConfig {
+    /// Check every field.
+    pub fn validate(&self) -> Result<()> {
+        require_finite_vec("domain_lo", self.domain_lo)?;
+        require_finite_vec("domain_hi", self.domain_hi)?;
+        if !self.domain_hi.cmpgt(self.domain_lo).all() {
+            return Err(Error::invalid(
+                "domain_hi",
+                format!("{:?}", self.domain_hi),
+                format!("must be above domain_lo = {:?} in x, y and z", self.domain_lo),
+            ));
+        }
+        require_finite_vec("gravity", self.gravity)?;
+        require_positive("dt", self.dt, "s")?;
+        require_positive("skin", self.skin, "m")
+    }
+}
+
+/// Identifier of a wall (its index in the world).
+pub type WallId = usize;
+
+/// All state of one simulation. Only persistent state is checkpointed; the grid, the
+/// thread pool and the counters are scratch.
+pub struct World {
+    pub(crate) cfg: WorldConfig,
+    pub(crate) particles: Particles,
+    pub(crate) materials: MaterialTable,
+    pub(crate) walls: Vec<Wall>,
+    pub(crate) pairs: PairList,
+    /// Positions at the last neighbour-list build [m].
+    pub(crate) x_ref: Vec<Vec3>,
+    pub(crate) time: f64,
+    pub(crate) step: u64,
+    pub(crate) rebuilds: u64,
+    pub(crate) rng: ChaCha8Rng,
+    pub(crate) needs_rebuild: bool,
+    grid: CellGrid,
+    pool: Option<Arc<rayon::ThreadPool>>,
+    /// Per-stage timers.
+    pub counters: StageCounters,
+}
+
+/// What carries contact history across a rebuild: `(tag of i, tag of j, history seen from i)`.
+pub(crate) type CarriedPair = (u32, u32, ContactHistory);
+
+impl World {
+    /// Build a world: validates everything, rejects overlapping particles, sorts and
+    /// builds the neighbour list. `seed` seeds the world's random generator.
+    pub fn new(cfg: WorldConfig, materials: MaterialTable, init: &ParticleInit, seed: u64) -> Result<Self> {
+        cfg.validate()?;
+        let particles = Particles::from_init(init, materials.len())?;
+        for (s, &x) in particles.x.iter().enumerate() {
+            if x.cmplt(cfg.domain_lo).any() || x.cmpgt(cfg.domain_hi).any() {
+                return Err(Error::invalid(
+                    format!("positions[{}]", particles.tag[s]),
+                    format!("{x:?}"),
+                    format!("must lie inside the domain box {:?} .. {:?}", cfg.domain_lo, cfg.domain_hi),
+                ));
+            }
+        }
+        let n = particles.len();
+        let mut world = World {
+            cfg,
+            particles,
+            materials,
+            walls: Vec::new(),
+            pairs: PairList::default(),
+            x_ref: Vec::new(),
+            time: 0.0,
+            step: 0,
+            rebuilds: 0,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            needs_rebuild: true,
+            grid: CellGrid::default(),
+            pool: None,
+            counters: StageCounters::default(),
+        };
+        world.make_grid();
+        world.rebuild(true, Vec::new(), Vec::new());
+        world.check_no_overlap()?;
+        debug_assert_eq!(world.x_ref.len(), n);
+        Ok(world)
+    }
+
+    /// Assemble a world from checkpointed parts (used by [`crate::checkpoint`]).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn from_parts(
+        cfg: WorldConfig,
+        materials: MaterialTable,
+        particles: Particles,
+        walls: Vec<Wall>,
+        x_ref: Vec<Vec3>,
+        time: f64,
+        step: u64,
+        rebuilds: u64,
+        rng: ChaCha8Rng,
+        carried: Vec<CarriedPair>,
+        carried_walls: Vec<Vec<(u32, ContactHistory)>>,
+    ) -> Result<Self> {
+        cfg.validate()?;
+        let mut world = World {
+            cfg,
+            particles,
+            materials,
+            walls,
+            pairs: PairList::default(),
+            x_ref,
+            time,
+            step,
+            rebuilds,
+            rng,
+            needs_rebuild: false,
+            grid: CellGrid::default(),
+            pool: None,
+            counters: StageCounters::default(),
+        };
+        world.make_grid();
+        // Rebuild from the reference positions of the last build, without sorting: the
+        // same lists as the uninterrupted run had, so its trajectory continues bitwise.
+        world.build_lists(carried, carried_walls);
+        Ok(world)
+    }
+
+    fn make_grid(&mut self) {
+        let r_max = self.particles.radius.iter().cloned().fold(0.0, f64::max);
+        let n = self.particles.len();
+        self.grid = CellGrid::new(self.cfg.domain_lo, self.cfg.domain_hi, 2.0 * r_max + self.cfg.skin, 4 * n + 4096);
+    }
+
+    // ----- accessors -------------------------------------------------------------------
+
+    /// Global settings.
+    pub fn config(&self) -> &WorldConfig {
+        &self.cfg
+    }
+    /// Particle store (slot order).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+    /// Material table.
+    pub fn materials(&self) -> &MaterialTable {
+        &self.materials
+    }
+    /// All walls.
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+    /// The pair list with contact histories.
+    pub fn pair_list(&self) -> &PairList {
+        &self.pairs
+    }
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    /// Neighbour-list builds so far.
+    pub fn rebuild_count(&self) -> u64 {
+        self.rebuilds
+    }
+    /// Time step [s].
+    pub fn dt(&self) -> f64 {
+        self.cfg.dt
+    }
+    /// The world's random generator (seeded, checkpointed).
+    pub fn rng(&mut self) -> &mut ChaCha8Rng {
+        &mut self.rng
+    }
+
+    /// Change the time step [s].
+    pub fn set_dt(&mut self, dt: f64) -> Result<()> {
+        require_positive("dt", dt, "s")?;
+        self.cfg.dt = dt;
+        Ok(())
+    }
+
+    /// Change gravity [m/s²].
+    pub fn set_gravity(&mut self, g: Vec3) -> Result<()> {
+        require_finite_vec("gravity", g)?;
+        self.cfg.gravity = g;
+        Ok(())
+    }
+
+    /// Use `threads` worker threads (0 = all cores). Results do not depend on it.
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::invalid("threads", threads, format!("could not start the thread pool: {e}")))?;
+        self.pool = Some(Arc::new(pool));
+        Ok(())
+    }
+
+    /// Number of worker threads used by [`World::run`].
+    pub fn threads(&self) -> usize {
+        match &self.pool {
+            Some(p) => p.current_num_threads(),
+            None => rayon::current_num_threads(),
+        }
+    }
+
+    /// Critical time step sqrt(m*/k*) [s] of the paper's Eq 12 for this world: the smallest
+    /// particle mass and the largest stiffness of all interactions and enabled walls.
+    pub fn critical_time_step(&self) -> f64 {
+        let m_min = self.particles.mass.iter().cloned().fold(f64::INFINITY, f64::min);
+        let k_max = self.walls.iter().map(|w| w.material.stiffness).fold(self.materials.max_stiffness(), f64::max);
+        timestep::critical_time_step(m_min, k_max)
+    }
+
+    /// Slot of the particle with id `tag`.
+    pub fn slot_of(&self, tag: u32) -> Option<usize> {
+        self.particles.tag.iter().position(|&t| t == tag)
+    }
+
+    /// Number of particle–particle contact records.
+    pub fn contact_count(&self) -> usize {
+        self.pairs.active_count()
+    }
+
+    /// Number of particle–wall contact records of enabled walls.
+    pub fn wall_contact_count(&self) -> usize {
+        self.walls.iter().filter(|w| w.enabled).map(|w| w.contacts.iter().filter(|c| c.active).count()).sum()
+    }
+
+    /// Set velocities [m/s] and optionally angular velocities [rad/s], rows in id order.
+    pub fn set_velocities(&mut self, v: &[Vec3], w: &[Vec3]) -> Result<()> {
+        let n = self.particles.len();
+        if v.len() != n || !(w.is_empty() || w.len() == n) {
+            return Err(Error::invalid("velocities (length)", v.len(), format!("must have {n} rows")));
+        }
+        for (k, &x) in v.iter().chain(w).enumerate() {
+            require_finite_vec(&format!("velocities[{}]", k % n), x)?;
+        }
+        let slot_of = self.particles.slot_of_tag();
+        for (t, &s) in slot_of.iter().enumerate() {
+            self.particles.v[s as usize] = v[t];
+            if !w.is_empty() {
+                self.particles.omega[s as usize] = w[t];
+            }
+        }
+        Ok(())
+    }
+
+    // ----- walls ------------------------------------------------------------------------
+
+    /// Add a wall; returns its id. Errors if the geometry or material is invalid or a
+    /// particle penetrates it.
+    pub fn add_wall(&mut self, name: &str, shape: WallShape, material: WallMaterial, enabled: bool) -> Result<WallId> {
+        let what = format!("wall '{name}'");
+        let shape = shape.validated(&what)?;
+        material.validate(&what)?;
+        let params = (0..self.materials.len() as u32)
+            .map(|m| material.params_against(self.materials.interaction(m, m)))
+            .collect();
+        let wall = Wall {
+            name: name.to_string(),
+            shape,
+            material,
+            velocity: Vec3::ZERO,
+            enabled: false,
+            load: WallLoad::default(),
+            params,
+            shape_at_rebuild: shape,
+            travel: Vec3::ZERO,
+            contacts: Vec::new(),
+        };
+        self.walls.push(wall);
+        let id = self.walls.len() - 1;
+        if enabled {
+            if let Err(e) = self.set_wall_enabled(id, true) {
+                self.walls.pop();
+                return Err(e);
+            }
+        }
+        Ok(id)
+    }
+
+    fn wall_mut(&mut self, id: WallId) -> Result<&mut Wall> {
+        self.walls.get_mut(id).ok_or(Error::NoSuchWall(id))
+    }
+
+    /// A wall by id.
+    pub fn wall(&self, id: WallId) -> Result<&Wall> {
+        self.walls.get(id).ok_or(Error::NoSuchWall(id))
+    }
+
+    /// Set a wall's velocity [m/s] (from the next step on).
+    pub fn set_wall_velocity(&mut self, id: WallId, v: Vec3) -> Result<()> {
+        require_finite_vec("wall velocity", v)?;
+        self.wall_mut(id)?.velocity = v;
+        Ok(())
+    }
+
+    /// Move a wall by `dx` [m] at once (e.g. to place the indenter).
+    pub fn translate_wall(&mut self, id: WallId, dx: Vec3) -> Result<()> {
+        require_finite_vec("wall displacement", dx)?;
+        let enabled = self.wall(id)?.enabled;
+        self.wall_mut(id)?.shape.translate(dx);
+        if enabled {
+            self.check_wall_clear(id)?;
+        }
+        self.needs_rebuild = true;
+        Ok(())
+    }
+
+    /// Switch a wall on or off. Switching off deletes its contact records; switching on
+    /// checks that no particle penetrates it.
+    pub fn set_wall_enabled(&mut self, id: WallId, enabled: bool) -> Result<()> {
+        if enabled && !self.wall(id)?.enabled {
+            self.check_wall_clear(id)?;
+        }
+        let w = self.wall_mut(id)?;
+        w.enabled = enabled;
+        if !enabled {
+            w.contacts.clear();
+            w.load = WallLoad::default();
+        }
+        self.needs_rebuild = true;
+        Ok(())
+    }
+
+    fn check_wall_clear(&self, id: WallId) -> Result<()> {
+        let w = &self.walls[id];
+        let p = &self.particles;
+        for s in 0..p.len() {
+            let (d, _) = w.shape.distance(p.x[s]);
+            if p.radius[s] - d > 0.0 {
+                return Err(Error::ParticleInsideWall { tag: p.tag[s], wall: w.name.clone(), overlap: p.radius[s] - d });
+            }
+        }
+        Ok(())
+    }
+
+    // ----- time stepping ----------------------------------------------------------------
+
+    /// Take `steps` steps (in this world's thread pool). Stops at the first error.
+    pub fn run(&mut self, steps: u64) -> Result<()> {
+        match self.pool.clone() {
+            Some(pool) => pool.install(|| self.run_here(steps)),
+            None => self.run_here(steps),
+        }
+    }
+
+    fn run_here(&mut self, steps: u64) -> Result<()> {
+        for _ in 0..steps {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// One velocity-Verlet step, in the order documented at the top of this module.
+    pub fn step(&mut self) -> Result<()> {
+        let mut lap = Lap::start();
+        let (dt, g) = (self.cfg.dt, self.cfg.gravity);
+        // 1. first half kick + drift, with the guard.
+        let (max_d2, bad) =
+            integrate::kick_drift(&mut self.particles, &self.x_ref, dt, g, self.cfg.domain_lo, self.cfg.domain_hi);
+        self.check(bad)?;
+        // 2. walls advance.
+        let half_skin = 0.5 * self.cfg.skin;
+        let mut wall_moved = false;
+        for w in &mut self.walls {
+            let dx = w.velocity * dt;
+            w.shape.translate(dx);
+            w.travel += dx;
+            wall_moved |= w.enabled && w.travel.length_squared() > half_skin * half_skin;
+        }
+        self.counters.integrate_ns += lap.lap();
+        // 3. neighbour list.
+        if self.needs_rebuild || wall_moved || max_d2 > half_skin * half_skin {
+            self.rebuild_carrying();
+            self.counters.neighbor_ns += lap.lap();
+        }
+        // 4. particle–particle contacts.
+        self.compute_pairs();
+        self.counters.pairs_ns += lap.lap();
+        // 5. particle–wall contacts.
+        self.compute_walls();
+        self.counters.walls_ns += lap.lap();
+        // 6. gather.
+        self.gather();
+        self.counters.gather_ns += lap.lap();
+        // 7. second half kick, with the guard.
+        let bad = integrate::kick(&mut self.particles, dt, g);
+        self.time += dt;
+        self.step += 1;
+        self.counters.steps += 1;
+        self.counters.integrate_ns += lap.lap();
+        self.check(bad)
+    }
+
+    fn check(&self, bad: Found) -> Result<()> {
+        let Some((slot, problem)) = bad else { return Ok(()) };
+        let s = slot as usize;
+        let p = &self.particles;
+        let dt_crit = self.critical_time_step();
+        let dt_hint = format!(
+            "the time step may be too large for the contact stiffness (dt = {:.4e} s, sqrt(m*/k*) = {:.4e} s, \
+             dt/sqrt(m*/k*) = zeta = {:.3}; keep zeta <= 1)",
+            self.cfg.dt,
+            dt_crit,
+            self.cfg.dt / dt_crit
+        );
+        let (what, cause) = match problem {
+            Problem::NonFinite => (
+                format!("has a non-finite state (x = {:?}, v = {:?}, omega = {:?})", p.x[s], p.v[s], p.omega[s]),
+                dt_hint,
+            ),
+            Problem::LeftDomain => (
+                format!(
+                    "left the domain box {:?} .. {:?} at x = {:?} with v = {:?}",
+                    self.cfg.domain_lo, self.cfg.domain_hi, p.x[s], p.v[s]
+                ),
+                format!("it escaped through a gap in the walls, or {dt_hint}"),
+            ),
+            Problem::Runaway => (
+                format!(
+                    "moves {:.3e} m in one step, more than half its radius {:.3e} m (v = {:?})",
+                    p.v[s].length() * self.cfg.dt,
+                    p.radius[s],
+                    p.v[s]
+                ),
+                dt_hint,
+            ),
+        };
+        Err(Error::Instability { step: self.step, tag: p.tag[s], what, cause })
+    }
+
+    // ----- neighbour lists --------------------------------------------------------------
+
+    fn rebuild_carrying(&mut self) {
+        let tag = &self.particles.tag;
+        let carried: Vec<CarriedPair> = self
+            .pairs
+            .pairs
+            .iter()
+            .filter(|p| p.active)
+            .map(|p| (tag[p.i as usize], tag[p.j as usize], p.hist))
+            .collect();
+        let carried_walls = self.carried_wall_contacts();
+        let sort = self.cfg.sort_every > 0 && self.rebuilds % self.cfg.sort_every as u64 == 0;
+        self.rebuild(sort, carried, carried_walls);
+    }
+
+    /// Active wall contacts as `(tag, history)` per wall.
+    pub(crate) fn carried_wall_contacts(&self) -> Vec<Vec<(u32, ContactHistory)>> {
+        let tag = &self.particles.tag;
+        self.walls
+            .iter()
+            .map(|w| w.contacts.iter().filter(|c| c.active).map(|c| (tag[c.slot as usize], c.hist)).collect())
+            .collect()
+    }
+
+    fn rebuild(&mut self, sort: bool, carried: Vec<CarriedPair>, carried_walls: Vec<Vec<(u32, ContactHistory)>>) {
+        if sort {
+            let grid = &self.grid;
+            let p = &self.particles;
+            let mut keys: Vec<(u64, u32)> =
+                (0..p.len()).map(|s| (grid.linear(grid.coords(p.x[s])) as u64, s as u32)).collect();
+            // Keys are unique per particle once the tag breaks ties: deterministic order.
+            keys.par_sort_unstable_by_key(|&(cell, s)| (cell, p.tag[s as usize]));
+            let perm: Vec<u32> = keys.iter().map(|&(_, s)| s).collect();
+            self.particles.permute(&perm);
+        }
+        self.x_ref = self.particles.x.clone();
+        for w in &mut self.walls {
+            w.shape_at_rebuild = w.shape;
+            w.travel = Vec3::ZERO;
+        }
+        self.build_lists(carried, carried_walls);
+        self.rebuilds += 1;
+        self.needs_rebuild = false;
+    }
+
+    /// Build the pair list and wall candidates from `x_ref` and each wall's
+    /// `shape_at_rebuild`, merging the carried contact histories (matched by tag).
+    fn build_lists(&mut self, carried: Vec<CarriedPair>, carried_walls: Vec<Vec<(u32, ContactHistory)>>) {
+        let n = self.particles.len();
+        let slot_of = self.particles.slot_of_tag();
+        // Carried pairs in slot terms, oriented i < j (the spring is seen from i).
+        let mut kept: Vec<(u32, u32, ContactHistory)> = carried
+            .into_iter()
+            .map(|(ta, tb, mut h)| {
+                let (si, sj) = (slot_of[ta as usize], slot_of[tb as usize]);
+                if si < sj {
+                    (si, sj, h)
+                } else {
+                    h.spring = -h.spring;
+                    (sj, si, h)
+                }
+            })
+            .collect();
+        kept.sort_unstable_by_key(|&(i, j, _)| (i, j));
+        let mut kept_start = vec![0u32; n + 1];
+        for &(i, _, _) in &kept {
+            kept_start[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            kept_start[i + 1] += kept_start[i];
+        }
+
+        self.grid.build(&self.x_ref);
+        let (grid, x, radius, skin) = (&self.grid, &self.x_ref, &self.particles.radius, self.cfg.skin);
+        let rows: Vec<Vec<Pair>> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|i| {
+                let mut near: Vec<u32> = Vec::new();
+                grid.for_each_near(x[i], |j| {
+                    if j as usize > i {
+                        let cut = radius[i] + radius[j as usize] + skin;
+                        if x[i].distance_squared(x[j as usize]) < cut * cut {
+                            near.push(j);
+                        }
+                    }
+                });
+                near.sort_unstable();
+                let kept_i = &kept[kept_start[i] as usize..kept_start[i + 1] as usize];
+                merge_row(i as u32, &near, kept_i)
+            })
+            .collect();
+        self.pairs = PairList::from_rows(rows);
+
+        // Wall candidates: particles within the skin of the wall, plus carried contacts.
+        for (w, carried) in self.walls.iter_mut().zip(carried_walls.into_iter().chain(std::iter::repeat_with(Vec::new))) {
+            if !w.enabled {
+                w.contacts.clear();
+                continue;
+            }
+            let shape = w.shape_at_rebuild;
+            let mut slots: Vec<u32> = (0..n as u32)
+                .into_par_iter()
+                .with_min_len(1024)
+                .filter(|&s| shape.distance(x[s as usize]).0 - radius[s as usize] < skin)
+                .collect();
+            let mut hist: Vec<(u32, ContactHistory)> =
+                carried.into_iter().map(|(t, h)| (slot_of[t as usize], h)).collect();
+            slots.extend(hist.iter().map(|&(s, _)| s));
+            slots.sort_unstable();
+            slots.dedup();
+            hist.sort_unstable_by_key(|&(s, _)| s);
+            let mut hi = hist.into_iter().peekable();
+            w.contacts = slots
+                .into_iter()
+                .map(|slot| {
+                    let mut c = WallContact { slot, ..Default::default() };
+                    if hi.peek().is_some_and(|&(s, _)| s == slot) {
+                        c.active = true;
+                        c.hist = hi.next().expect("peeked").1;
+                    }
+                    c
+                })
+                .collect();
+        }
+    }
+
+    fn check_no_overlap(&self) -> Result<()> {
+        let p = &self.particles;
+        for pr in &self.pairs.pairs {
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            let dist = p.x[i].distance(p.x[j]);
+            let sum = p.radius[i] + p.radius[j];
+            if dist < sum {
+                let (a, b) = (p.tag[i].min(p.tag[j]), p.tag[i].max(p.tag[j]));
+                return Err(Error::OverlapAtStart { tag_a: a, tag_b: b, overlap: sum - dist, radius_sum: sum, distance: dist });
+            }
+        }
+        Ok(())
+    }
+
+    // ----- forces -----------------------------------------------------------------------
+
+    fn compute_pairs(&mut self) {
+        let p = &self.particles;
+        let mats = &self.materials;
+        let dt = self.cfg.dt;
+        self.pairs.pairs.par_iter_mut().with_min_len(512).for_each(|pr| {
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            if !pr.active {
+                let sum = ri + rj;
+                if p.x[i].distance_squared(p.x[j]) > sum * sum {
+                    return;
+                }
+                // First touch (δ ≥ 0): a new record with δ_max = 0.
+                pr.active = true;
+                pr.hist = ContactHistory::default();
+            }
+            let k = kinematics::particle_pair(p.x[i], p.x[j], ri, rj, p.v[i], p.v[j], p.omega[i], p.omega[j]);
+            let params = mats.pair(p.material[i], p.material[j]);
+            let (mi, mj) = (p.mass[i], p.mass[j]);
+            let r_eff = ri * rj / (ri + rj);
+            let m_eff = mi * mj / (mi + mj);
+            let lever = ri * p.inv_inertia[i] + rj * p.inv_inertia[j];
+            let out = contact::evaluate(params, &k, r_eff, m_eff, lever, dt, &mut pr.hist);
+            if !out.alive {
+                pr.active = false;
+                pr.hist = ContactHistory::default();
+                return;
+            }
+            pr.force_i = out.force;
+            pr.torque_i = k.branch_i.cross(out.tangential) - out.roll_axis * (out.roll * ri);
+            pr.torque_j = k.branch_j.cross(-out.tangential) + out.roll_axis * (out.roll * rj);
+        });
+    }
+
+    fn compute_walls(&mut self) {
+        let p = &self.particles;
+        let dt = self.cfg.dt;
+        for w in &mut self.walls {
+            if !w.enabled {
+                continue;
+            }
+            let (shape, v_wall, params) = (w.shape, w.velocity, &w.params);
+            w.contacts.par_iter_mut().with_min_len(256).for_each(|c| {
+                let s = c.slot as usize;
+                let (dist, normal) = shape.distance(p.x[s]);
+                let r = p.radius[s];
+                if !c.active {
+                    if dist > r {
+                        return;
+                    }
+                    c.active = true;
+                    c.hist = ContactHistory::default();
+                }
+                let k = kinematics::particle_wall(p.x[s], r, p.v[s], p.omega[s], dist, normal, v_wall);
+                let lever = r * p.inv_inertia[s];
+                let out = contact::evaluate(&params[p.material[s] as usize], &k, r, p.mass[s], lever, dt, &mut c.hist);
+                if !out.alive {
+                    c.active = false;
+                    c.hist = ContactHistory::default();
+                    return;
+                }
+                c.force = out.force;
+                c.torque = k.branch_i.cross(out.tangential) - out.roll_axis * (out.roll * r);
+                c.point = k.branch_j;
+            });
+        }
+    }
+
+    fn gather(&mut self) {
+        let pl = &self.pairs;
+        let p = &mut self.particles;
+        p.f.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(i, (f, t))| {
+            let mut fs = Vec3::ZERO;
+            let mut ts = Vec3::ZERO;
+            for pr in &pl.pairs[pl.fwd_start[i] as usize..pl.fwd_start[i + 1] as usize] {
+                if pr.active {
+                    fs += pr.force_i;
+                    ts += pr.torque_i;
+                }
+            }
+            for &k in &pl.rev_pair[pl.rev_start[i] as usize..pl.rev_start[i + 1] as usize] {
+                let pr = &pl.pairs[k as usize];
+                if pr.active {
+                    fs -= pr.force_i;
+                    ts += pr.torque_j;
+                }
+            }
+            *f = fs;
+            *t = ts;
+        });
+        for w in &mut self.walls {
+            let mut load = WallLoad::default();
+            if w.enabled {
+                let reference = w.shape.reference_point();
+                for c in w.contacts.iter().filter(|c| c.active) {
+                    let s = c.slot as usize;
+                    p.f[s] += c.force;
+                    p.torque[s] += c.torque;
+                    load.force -= c.force;
+                    load.torque += (c.point - reference).cross(-c.force);
+                    load.contacts += 1;
+                }
+            }
+            w.load = load;
+        }
+    }
+}
+
+/// Merge the grid neighbours `near` (sorted) of particle `i` with its carried contacts
+/// `kept` (sorted by j) into one sorted row of pairs.
+fn merge_row(i: u32, near: &[u32], kept: &[(u32, u32, ContactHistory)]) -> Vec<Pair> {
+    let mut row = Vec::with_capacity(near.len() + kept.len());
+    let (mut a, mut b) = (0, 0);
+    while a < near.len() || b < kept.len() {
+        let ja = near.get(a).copied().unwrap_or(u32::MAX);
+        let jb = kept.get(b).map_or(u32::MAX, |k| k.1);
+        if jb <= ja {
+            row.push(Pair { i, j: jb, active: true, hist: kept[b].2, ..Default::default() });
+            b += 1;
+            if ja == jb {
+                a += 1;
+            }
+        } else {
+            row.push(Pair { i, j: ja, ..Default::default() });
+            a += 1;
+        }
+    }
+    row
+}
