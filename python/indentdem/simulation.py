@@ -86,6 +86,9 @@ class Simulation:
         seed: seed of the simulation's random generator.
         threads: worker threads (default: all cores, or ``$INDENTDEM_THREADS``). Results
             are bitwise identical for any number.
+        allow_overlap: accept overlapping particles (e.g. a bed imported from another
+            code); their contacts start as new contacts at the first step. By default
+            overlaps are rejected with :class:`OverlapError` naming the two ids.
     """
 
     def __init__(
@@ -107,6 +110,7 @@ class Simulation:
         sort_every: int = 1,
         seed: int = 0,
         threads: int | None = None,
+        allow_overlap: bool = False,
         _world: _core.World | None = None,
     ) -> None:
         if _world is not None:
@@ -152,6 +156,7 @@ class Simulation:
                 if angular_velocities is None
                 else _rows("angular_velocities", angular_velocities, n, 3),
                 seed=int(seed),
+                allow_overlap=bool(allow_overlap),
             )
         self.threads = threads if threads is not None else int(os.environ.get("INDENTDEM_THREADS", "0"))
 

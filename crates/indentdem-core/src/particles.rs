@@ -50,13 +50,20 @@ pub struct ParticleInit {
     pub velocities: Vec<Vec3>,
     /// Initial angular velocities [rad/s]; empty means zero.
     pub angular_velocities: Vec<Vec3>,
+    /// Accept overlapping particles (e.g. a bed imported from another code); their
+    /// contacts start at the first step as new contacts (δ_max = 0). Default: rejected.
+    pub allow_overlap: bool,
 }
 
 fn check_len(name: &str, len: usize, n: usize, optional: bool) -> Result<()> {
     if len == n || (optional && len == 0) {
         Ok(())
     } else {
-        let allowed = if optional { format!("must have {n} rows (one per particle) or none") } else { format!("must have {n} rows (one per particle)") };
+        let allowed = if optional {
+            format!("must have {n} rows (one per particle) or none")
+        } else {
+            format!("must have {n} rows (one per particle)")
+        };
         Err(Error::invalid(format!("{name} (length)"), len, allowed))
     }
 }
@@ -66,10 +73,18 @@ impl Particles {
     pub fn from_init(init: &ParticleInit, n_materials: usize) -> Result<Self> {
         let n = init.positions.len();
         if n == 0 {
-            return Err(Error::invalid("positions (length)", 0, "at least one particle is needed"));
+            return Err(Error::invalid(
+                "positions (length)",
+                0,
+                "at least one particle is needed",
+            ));
         }
         if n > u32::MAX as usize / 2 {
-            return Err(Error::invalid("positions (length)", n, "at most 2^31 particles"));
+            return Err(Error::invalid(
+                "positions (length)",
+                n,
+                "at most 2^31 particles",
+            ));
         }
         check_len("radii", init.radii.len(), n, false)?;
         check_len("masses", init.masses.len(), n, false)?;
@@ -83,14 +98,30 @@ impl Particles {
             require_finite_vec(&format!("positions[{k}]"), init.positions[k])?;
             require_positive(&format!("radii[{k}]"), r, "m")?;
             require_positive(&format!("masses[{k}]"), m, "kg")?;
-            let inertia = if init.inertias.is_empty() { 0.4 * m * r * r } else { init.inertias[k] };
+            let inertia = if init.inertias.is_empty() {
+                0.4 * m * r * r
+            } else {
+                init.inertias[k]
+            };
             require_positive(&format!("inertias[{k}]"), inertia, "kg m^2")?;
             let mat = init.materials[k];
             if mat as usize >= n_materials {
-                return Err(Error::invalid(format!("materials[{k}]"), mat, format!("must be a material id < {n_materials}")));
+                return Err(Error::invalid(
+                    format!("materials[{k}]"),
+                    mat,
+                    format!("must be a material id < {n_materials}"),
+                ));
             }
-            let v = if init.velocities.is_empty() { Vec3::ZERO } else { init.velocities[k] };
-            let w = if init.angular_velocities.is_empty() { Vec3::ZERO } else { init.angular_velocities[k] };
+            let v = if init.velocities.is_empty() {
+                Vec3::ZERO
+            } else {
+                init.velocities[k]
+            };
+            let w = if init.angular_velocities.is_empty() {
+                Vec3::ZERO
+            } else {
+                init.angular_velocities[k]
+            };
             require_finite_vec(&format!("velocities[{k}]"), v)?;
             require_finite_vec(&format!("angular_velocities[{k}]"), w)?;
             p.tag.push(k as u32);
@@ -159,7 +190,8 @@ impl Particles {
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;
         for s in 0..self.len() {
-            e += 0.5 * self.mass[s] * self.v[s].length_squared() + 0.5 * self.omega[s].length_squared() / self.inv_inertia[s];
+            e += 0.5 * self.mass[s] * self.v[s].length_squared()
+                + 0.5 * self.omega[s].length_squared() / self.inv_inertia[s];
         }
         e
     }

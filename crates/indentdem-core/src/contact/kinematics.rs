@@ -27,7 +27,14 @@ pub struct ContactKinematics {
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn particle_pair(
-    xi: Vec3, xj: Vec3, ri: f64, rj: f64, vi: Vec3, vj: Vec3, wi: Vec3, wj: Vec3,
+    xi: Vec3,
+    xj: Vec3,
+    ri: f64,
+    rj: f64,
+    vi: Vec3,
+    vj: Vec3,
+    wi: Vec3,
+    wj: Vec3,
 ) -> ContactKinematics {
     let d = xi - xj;
     let dist = d.length();
@@ -52,7 +59,15 @@ pub fn particle_pair(
 /// angular velocity `w`) and a wall at distance `dist` from the centre along `normal`
 /// (unit, pointing from the wall to the particle), the wall moving at `v_wall`.
 #[inline]
-pub fn particle_wall(x: Vec3, r: f64, v: Vec3, w: Vec3, dist: f64, normal: Vec3, v_wall: Vec3) -> ContactKinematics {
+pub fn particle_wall(
+    x: Vec3,
+    r: f64,
+    v: Vec3,
+    w: Vec3,
+    dist: f64,
+    normal: Vec3,
+    v_wall: Vec3,
+) -> ContactKinematics {
     let overlap = r - dist;
     let branch_i = -normal * (r - 0.5 * overlap);
     let v_rel = v + w.cross(branch_i) - v_wall;

@@ -48,12 +48,20 @@ pub fn evaluate(
     dt: f64,
     h: &mut ContactHistory,
 ) -> ContactOutput {
-    let law = PashaNormal { k_p: p.k_p, k_e: p.k_e, k_cp: p.k_cp, f_ce: p.f_ce_per_r * r_eff };
+    let law = PashaNormal {
+        k_p: p.k_p,
+        k_e: p.k_e,
+        k_cp: p.k_cp,
+        f_ce: p.f_ce_per_r * r_eff,
+    };
     let n = law.force(k.overlap, &mut h.delta_max);
     if n.branch == Branch::Detached {
         // Branch 4: no force, friction, damping or rolling; the spring is reset.
         h.spring = Vec3::ZERO;
-        return ContactOutput { alive: !n.delete, ..Default::default() };
+        return ContactOutput {
+            alive: !n.delete,
+            ..Default::default()
+        };
     }
     // SPEC §2.3 dashpot, added to the elasto-plastic force while attached.
     let mut f_normal = n.force + dashpot(p.beta, p.k_e, m_eff) * k.v_n;
@@ -66,5 +74,12 @@ pub fn evaluate(
     let tangential = spring_force(&mut h.spring, k.normal, k.v_t, dt, p.k_t, c_t, limit);
     // SPEC §2.4 rolling torque.
     let (roll, roll_axis) = rolling_resistance(p.mu_r, n.force.abs(), k.omega_rel, dt, lever);
-    ContactOutput { force: k.normal * f_normal + tangential, tangential, normal: n.force, roll, roll_axis, alive: true }
+    ContactOutput {
+        force: k.normal * f_normal + tangential,
+        tangential,
+        normal: n.force,
+        roll,
+        roll_axis,
+        alive: true,
+    }
 }

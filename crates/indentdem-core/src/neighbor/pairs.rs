@@ -63,7 +63,12 @@ impl PairList {
             rev_pair[fill[p.j as usize] as usize] = k as u32;
             fill[p.j as usize] += 1;
         }
-        PairList { pairs, fwd_start, rev_start, rev_pair }
+        PairList {
+            pairs,
+            fwd_start,
+            rev_start,
+            rev_pair,
+        }
     }
 
     /// Number of pairs with a contact record.

@@ -62,7 +62,9 @@ impl WallShape {
     pub fn translate(&mut self, dx: Vec3) {
         match self {
             WallShape::Plane { point, .. } => *point += dx,
-            WallShape::CylinderInside { center, .. } | WallShape::Sphere { center, .. } => *center += dx,
+            WallShape::CylinderInside { center, .. } | WallShape::Sphere { center, .. } => {
+                *center += dx
+            }
         }
     }
 
@@ -82,9 +84,16 @@ impl WallShape {
                 require_finite_vec(&format!("{what}.normal"), normal)?;
                 let len = normal.length();
                 if len == 0.0 {
-                    return Err(Error::invalid(format!("{what}.normal"), format!("{normal:?}"), "must be a non-zero vector"));
+                    return Err(Error::invalid(
+                        format!("{what}.normal"),
+                        format!("{normal:?}"),
+                        "must be a non-zero vector",
+                    ));
                 }
-                Ok(WallShape::Plane { point, normal: normal / len })
+                Ok(WallShape::Plane {
+                    point,
+                    normal: normal / len,
+                })
             }
             WallShape::CylinderInside { center, radius } | WallShape::Sphere { center, radius } => {
                 require_finite_vec(&format!("{what}.center"), center)?;

@@ -1,0 +1,1 @@
+"""Readers and writers of files indentdem exchanges with other tools."""
