@@ -61,10 +61,7 @@ struct Snapshot {
 }
 
 fn ck_err(path: &Path, reason: impl ToString) -> Error {
-    Error::Checkpoint {
-        path: path.display().to_string(),
-        reason: reason.to_string(),
-    }
+    Error::Checkpoint { path: path.display().to_string(), reason: reason.to_string() }
 }
 
 impl World {
@@ -134,8 +131,7 @@ impl World {
 
     /// Read a checkpoint written by [`World::save_checkpoint`].
     pub fn load_checkpoint(path: &Path) -> Result<World> {
-        let bytes =
-            std::fs::read(path).map_err(|e| ck_err(path, format!("could not read: {e}")))?;
+        let bytes = std::fs::read(path).map_err(|e| ck_err(path, format!("could not read: {e}")))?;
         World::from_checkpoint_bytes(&bytes).map_err(|e| match e {
             Error::Checkpoint { reason, .. } => ck_err(path, reason),
             other => other,
@@ -145,29 +141,19 @@ impl World {
     /// Rebuild a world from checkpoint bytes.
     pub fn from_checkpoint_bytes(bytes: &[u8]) -> Result<World> {
         let p = Path::new("<bytes>");
-        let header: Header = rmp_serde::from_slice(bytes).map_err(|e| {
-            ck_err(
-                p,
-                format!("not an indentdem checkpoint (corrupt or truncated): {e}"),
-            )
-        })?;
+        let header: Header = rmp_serde::from_slice(bytes)
+            .map_err(|e| ck_err(p, format!("not an indentdem checkpoint (corrupt or truncated): {e}")))?;
         if header.format != FORMAT {
-            return Err(ck_err(
-                p,
-                format!("format is '{}', expected '{FORMAT}'", header.format),
-            ));
+            return Err(ck_err(p, format!("format is '{}', expected '{FORMAT}'", header.format)));
         }
         if header.version != VERSION {
             return Err(ck_err(
                 p,
-                format!(
-                    "format version {} is not supported (this build reads version {VERSION})",
-                    header.version
-                ),
+                format!("format version {} is not supported (this build reads version {VERSION})", header.version),
             ));
         }
-        let s: Snapshot = rmp_serde::from_slice(bytes)
-            .map_err(|e| ck_err(p, format!("corrupt or truncated checkpoint: {e}")))?;
+        let s: Snapshot =
+            rmp_serde::from_slice(bytes).map_err(|e| ck_err(p, format!("corrupt or truncated checkpoint: {e}")))?;
         let n = s.particles.len();
         let lens = [
             s.particles.tag.len(),
@@ -191,27 +177,14 @@ impl World {
                 return Err(ck_err(p, "particle ids are not a permutation of 0..N"));
             }
         }
-        if s.particles
-            .material
-            .iter()
-            .any(|&m| m as usize >= s.n_materials)
-        {
+        if s.particles.material.iter().any(|&m| m as usize >= s.n_materials) {
             return Err(ck_err(p, "particle material id out of range"));
         }
         let in_range = |t: u32| (t as usize) < n;
-        if !s
-            .contacts
-            .iter()
-            .all(|&(a, b, _)| in_range(a) && in_range(b) && a != b)
-            || !s
-                .walls
-                .iter()
-                .all(|w| w.contacts.iter().all(|&(t, _)| in_range(t)))
+        if !s.contacts.iter().all(|&(a, b, _)| in_range(a) && in_range(b) && a != b)
+            || !s.walls.iter().all(|w| w.contacts.iter().all(|&(t, _)| in_range(t)))
         {
-            return Err(ck_err(
-                p,
-                "contact refers to a particle that does not exist",
-            ));
+            return Err(ck_err(p, "contact refers to a particle that does not exist"));
         }
         let materials = MaterialTable::new(s.n_materials, &s.interactions)?;
         let mut carried_walls = Vec::new();
@@ -299,32 +272,14 @@ impl World {
         }
         for (wi, w) in self.walls.iter().enumerate() {
             let r = w.shape.reference_point();
-            for x in [
-                wi as f64,
-                r.x,
-                r.y,
-                r.z,
-                w.load.force.x,
-                w.load.force.y,
-                w.load.force.z,
-            ] {
+            for x in [wi as f64, r.x, r.y, r.z, w.load.force.x, w.load.force.y, w.load.force.z] {
                 put(x);
             }
-            let mut wc: Vec<(u32, ContactHistory)> = w
-                .contacts
-                .iter()
-                .filter(|c| c.active)
-                .map(|c| (p.tag[c.slot as usize], c.hist))
-                .collect();
+            let mut wc: Vec<(u32, ContactHistory)> =
+                w.contacts.iter().filter(|c| c.active).map(|c| (p.tag[c.slot as usize], c.hist)).collect();
             wc.sort_unstable_by_key(|&(t, _)| t);
             for (t, hist) in wc {
-                for x in [
-                    t as f64,
-                    hist.delta_max,
-                    hist.spring.x,
-                    hist.spring.y,
-                    hist.spring.z,
-                ] {
+                for x in [t as f64, hist.delta_max, hist.spring.x, hist.spring.y, hist.spring.z] {
                     put(x);
                 }
             }

@@ -78,16 +78,8 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     /// Shorthand for [`Error::InvalidParameter`].
-    pub fn invalid(
-        name: impl Into<String>,
-        value: impl ToString,
-        allowed: impl Into<String>,
-    ) -> Self {
-        Error::InvalidParameter {
-            name: name.into(),
-            value: value.to_string(),
-            allowed: allowed.into(),
-        }
+    pub fn invalid(name: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
+        Error::InvalidParameter { name: name.into(), value: value.to_string(), allowed: allowed.into() }
     }
 }
 
@@ -96,11 +88,7 @@ pub fn require_positive(name: &str, value: f64, unit: &str) -> Result<()> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(
-            name,
-            value,
-            format!("must be a finite number > 0 {unit}"),
-        ))
+        Err(Error::invalid(name, value, format!("must be a finite number > 0 {unit}")))
     }
 }
 
@@ -109,11 +97,7 @@ pub fn require_non_negative(name: &str, value: f64, unit: &str) -> Result<()> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(
-            name,
-            value,
-            format!("must be a finite number >= 0 {unit}"),
-        ))
+        Err(Error::invalid(name, value, format!("must be a finite number >= 0 {unit}")))
     }
 }
 
@@ -122,10 +106,6 @@ pub fn require_finite_vec(name: &str, v: Vec3) -> Result<()> {
     if crate::math::is_finite(v) {
         Ok(())
     } else {
-        Err(Error::invalid(
-            name,
-            format!("{v:?}"),
-            "all components must be finite",
-        ))
+        Err(Error::invalid(name, format!("{v:?}"), "all components must be finite"))
     }
 }

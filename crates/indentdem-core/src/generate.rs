@@ -36,11 +36,7 @@ impl SizeDistribution {
         if diameters.is_empty() || diameters.len() != frequencies.len() {
             return Err(Error::invalid(
                 "size_distribution",
-                format!(
-                    "{} diameters, {} frequencies",
-                    diameters.len(),
-                    frequencies.len()
-                ),
+                format!("{} diameters, {} frequencies", diameters.len(), frequencies.len()),
                 "needs at least one diameter and one frequency per diameter",
             ));
         }
@@ -58,24 +54,14 @@ impl SizeDistribution {
         }
         let total: f64 = frequencies.iter().sum();
         if total <= 0.0 {
-            return Err(Error::invalid(
-                "size_distribution.frequencies",
-                total,
-                "must not all be zero",
-            ));
+            return Err(Error::invalid("size_distribution.frequencies", total, "must not all be zero"));
         }
-        Ok(SizeDistribution {
-            diameters,
-            fractions: frequencies.iter().map(|f| f / total).collect(),
-        })
+        Ok(SizeDistribution { diameters, fractions: frequencies.iter().map(|f| f / total).collect() })
     }
 
     /// The paper's Table 1 (SPEC §1): 0.724–1.278 mm, frequencies normalised.
     pub fn paper() -> Self {
-        let d = [0.724, 0.814, 0.896, 1.000, 1.104, 1.188, 1.278]
-            .iter()
-            .map(|d| d * 1e-3)
-            .collect();
+        let d = [0.724, 0.814, 0.896, 1.000, 1.104, 1.188, 1.278].iter().map(|d| d * 1e-3).collect();
         let f = vec![3.87, 11.31, 21.14, 27.92, 20.99, 11.02, 3.76];
         SizeDistribution::new(d, f).expect("valid table")
     }
@@ -100,11 +86,7 @@ impl SizeDistribution {
 
     /// Number-mean of d³ [m³].
     pub fn mean_d3(&self) -> f64 {
-        self.diameters
-            .iter()
-            .zip(&self.fractions)
-            .map(|(d, f)| f * d * d * d)
-            .sum()
+        self.diameters.iter().zip(&self.fractions).map(|(d, f)| f * d * d * d).sum()
     }
 }
 
@@ -135,11 +117,7 @@ pub fn column_in_cylinder(
 ) -> Result<Column> {
     require_positive("die_radius", die_radius, "m")?;
     if !(packing.is_finite() && packing > 0.0 && packing <= 0.3) {
-        return Err(Error::invalid(
-            "packing_fraction",
-            packing,
-            "must be in (0, 0.3]",
-        ));
+        return Err(Error::invalid("packing_fraction", packing, "must be in (0, 0.3]"));
     }
     let d_max = sizes.d_max();
     let mean_vol = std::f64::consts::PI / 6.0 * sizes.mean_d3();
@@ -186,14 +164,5 @@ pub fn column_in_cylinder(
         }
     }
     let die_volume = std::f64::consts::PI * die_radius * die_radius * (top - base_z);
-    Ok(Column {
-        positions,
-        radii,
-        top,
-        packing_fraction: if die_volume > 0.0 {
-            volume / die_volume
-        } else {
-            0.0
-        },
-    })
+    Ok(Column { positions, radii, top, packing_fraction: if die_volume > 0.0 { volume / die_volume } else { 0.0 } })
 }

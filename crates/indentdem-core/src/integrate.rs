@@ -35,14 +35,7 @@ const MIN_LEN: usize = 1024;
 
 /// First half kick and drift. Returns the largest squared displacement since the last
 /// neighbour-list build [m²] and the first particle that is non-finite or outside `[lo, hi]`.
-pub fn kick_drift(
-    p: &mut Particles,
-    x_ref: &[Vec3],
-    dt: f64,
-    g: Vec3,
-    lo: Vec3,
-    hi: Vec3,
-) -> (f64, Found) {
+pub fn kick_drift(p: &mut Particles, x_ref: &[Vec3], dt: f64, g: Vec3, lo: Vec3, hi: Vec3) -> (f64, Found) {
     let half = 0.5 * dt;
     let (f, torque, inv_m, inv_i) = (&p.f, &p.torque, &p.inv_mass, &p.inv_inertia);
     p.x.par_iter_mut()
@@ -70,8 +63,7 @@ pub fn kick_drift(
 /// non-finite or that would move more than half its radius in one step.
 pub fn kick(p: &mut Particles, dt: f64, g: Vec3) -> Found {
     let half = 0.5 * dt;
-    let (f, torque, inv_m, inv_i, radius) =
-        (&p.f, &p.torque, &p.inv_mass, &p.inv_inertia, &p.radius);
+    let (f, torque, inv_m, inv_i, radius) = (&p.f, &p.torque, &p.inv_mass, &p.inv_inertia, &p.radius);
     p.v.par_iter_mut()
         .zip(p.omega.par_iter_mut())
         .enumerate()

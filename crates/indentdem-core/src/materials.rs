@@ -67,11 +67,7 @@ fn check_restitution(name: &str, e: f64) -> Result<()> {
     if e.is_finite() && e > 0.0 && e <= 1.0 {
         Ok(())
     } else {
-        Err(Error::invalid(
-            name,
-            e,
-            "must be in (0, 1] (1 = no damping)",
-        ))
+        Err(Error::invalid(name, e, "must be in (0, 1] (1 = no damping)"))
     }
 }
 
@@ -88,11 +84,7 @@ impl Interaction {
             ));
         }
         require_non_negative(&format!("{what}.k_cp"), self.k_cp, "N/m")?;
-        require_non_negative(
-            &format!("{what}.surface_energy"),
-            self.surface_energy,
-            "J/m^2",
-        )?;
+        require_non_negative(&format!("{what}.surface_energy"), self.surface_energy, "J/m^2")?;
         require_non_negative(&format!("{what}.mu"), self.mu, "")?;
         require_non_negative(&format!("{what}.mu_r"), self.mu_r, "")?;
         check_restitution(&format!("{what}.restitution"), self.restitution)?;
@@ -157,30 +149,18 @@ impl MaterialTable {
     /// must be given exactly once (either order).
     pub fn new(n: usize, entries: &[(u32, u32, Interaction)]) -> Result<Self> {
         if n == 0 {
-            return Err(Error::invalid(
-                "materials",
-                0,
-                "at least one material is needed",
-            ));
+            return Err(Error::invalid("materials", 0, "at least one material is needed"));
         }
         let mut slots: Vec<Option<Interaction>> = vec![None; n * n];
         for &(a, b, inter) in entries {
             let what = format!("interaction[{a},{b}]");
             if a as usize >= n || b as usize >= n {
-                return Err(Error::invalid(
-                    &what,
-                    format!("({a},{b})"),
-                    format!("material ids must be < {n}"),
-                ));
+                return Err(Error::invalid(&what, format!("({a},{b})"), format!("material ids must be < {n}")));
             }
             inter.validate(&what)?;
             let (a, b) = (a as usize, b as usize);
             if slots[a * n + b].is_some() {
-                return Err(Error::invalid(
-                    &what,
-                    "duplicate",
-                    "each pair of materials is given once",
-                ));
+                return Err(Error::invalid(&what, "duplicate", "each pair of materials is given once"));
             }
             slots[a * n + b] = Some(inter);
             slots[b * n + a] = Some(inter);
@@ -201,11 +181,7 @@ impl MaterialTable {
             }
         }
         let params = interactions.iter().map(Interaction::params).collect();
-        Ok(MaterialTable {
-            n,
-            interactions,
-            params,
-        })
+        Ok(MaterialTable { n, interactions, params })
     }
 
     /// Number of particle materials.
@@ -242,10 +218,7 @@ impl MaterialTable {
 
     /// Largest stiffness of all particle–particle interactions [N/m].
     pub fn max_stiffness(&self) -> f64 {
-        self.interactions
-            .iter()
-            .map(|i| i.k_e.max(i.k_p).max(i.k_t))
-            .fold(0.0, f64::max)
+        self.interactions.iter().map(|i| i.k_e.max(i.k_p).max(i.k_t)).fold(0.0, f64::max)
     }
 }
 
@@ -265,10 +238,5 @@ pub fn paper_interaction() -> Interaction {
 
 /// The paper's wall material (SPEC §1): elastic, 8 MN/m, e = 0.3, frictionless.
 pub fn paper_wall_material() -> WallMaterial {
-    WallMaterial {
-        stiffness: 8.0e6,
-        restitution: 0.3,
-        mu: 0.0,
-        mu_r: 0.0,
-    }
+    WallMaterial { stiffness: 8.0e6, restitution: 0.3, mu: 0.0, mu_r: 0.0 }
 }

@@ -73,18 +73,10 @@ impl Particles {
     pub fn from_init(init: &ParticleInit, n_materials: usize) -> Result<Self> {
         let n = init.positions.len();
         if n == 0 {
-            return Err(Error::invalid(
-                "positions (length)",
-                0,
-                "at least one particle is needed",
-            ));
+            return Err(Error::invalid("positions (length)", 0, "at least one particle is needed"));
         }
         if n > u32::MAX as usize / 2 {
-            return Err(Error::invalid(
-                "positions (length)",
-                n,
-                "at most 2^31 particles",
-            ));
+            return Err(Error::invalid("positions (length)", n, "at most 2^31 particles"));
         }
         check_len("radii", init.radii.len(), n, false)?;
         check_len("masses", init.masses.len(), n, false)?;
@@ -98,11 +90,7 @@ impl Particles {
             require_finite_vec(&format!("positions[{k}]"), init.positions[k])?;
             require_positive(&format!("radii[{k}]"), r, "m")?;
             require_positive(&format!("masses[{k}]"), m, "kg")?;
-            let inertia = if init.inertias.is_empty() {
-                0.4 * m * r * r
-            } else {
-                init.inertias[k]
-            };
+            let inertia = if init.inertias.is_empty() { 0.4 * m * r * r } else { init.inertias[k] };
             require_positive(&format!("inertias[{k}]"), inertia, "kg m^2")?;
             let mat = init.materials[k];
             if mat as usize >= n_materials {
@@ -112,16 +100,8 @@ impl Particles {
                     format!("must be a material id < {n_materials}"),
                 ));
             }
-            let v = if init.velocities.is_empty() {
-                Vec3::ZERO
-            } else {
-                init.velocities[k]
-            };
-            let w = if init.angular_velocities.is_empty() {
-                Vec3::ZERO
-            } else {
-                init.angular_velocities[k]
-            };
+            let v = if init.velocities.is_empty() { Vec3::ZERO } else { init.velocities[k] };
+            let w = if init.angular_velocities.is_empty() { Vec3::ZERO } else { init.angular_velocities[k] };
             require_finite_vec(&format!("velocities[{k}]"), v)?;
             require_finite_vec(&format!("angular_velocities[{k}]"), w)?;
             p.tag.push(k as u32);

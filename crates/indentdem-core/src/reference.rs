@@ -58,12 +58,7 @@ impl ReferenceSim {
         let walls = world
             .walls
             .iter()
-            .map(|w| RefWall {
-                shape: w.shape,
-                velocity: w.velocity,
-                params: w.params.clone(),
-                enabled: w.enabled,
-            })
+            .map(|w| RefWall { shape: w.shape, velocity: w.velocity, params: w.params.clone(), enabled: w.enabled })
             .collect();
         ReferenceSim {
             cfg: world.cfg,
@@ -100,21 +95,11 @@ impl ReferenceSim {
                     continue;
                 }
                 let h = self.contacts.entry(key).or_default();
-                let k = kinematics::particle_pair(
-                    p.x[i], p.x[j], ri, rj, p.v[i], p.v[j], p.omega[i], p.omega[j],
-                );
+                let k = kinematics::particle_pair(p.x[i], p.x[j], ri, rj, p.v[i], p.v[j], p.omega[i], p.omega[j]);
                 let params = self.materials.pair(p.material[i], p.material[j]);
                 let (mi, mj) = (p.mass[i], p.mass[j]);
                 let lever = ri * p.inv_inertia[i] + rj * p.inv_inertia[j];
-                let out = contact::evaluate(
-                    params,
-                    &k,
-                    ri * rj / (ri + rj),
-                    mi * mj / (mi + mj),
-                    lever,
-                    dt,
-                    h,
-                );
+                let out = contact::evaluate(params, &k, ri * rj / (ri + rj), mi * mj / (mi + mj), lever, dt, h);
                 if !out.alive {
                     self.contacts.remove(&key);
                     continue;
@@ -139,9 +124,7 @@ impl ReferenceSim {
                     continue;
                 }
                 let h = self.wall_contacts.entry(key).or_default();
-                let k = kinematics::particle_wall(
-                    p.x[s], r, p.v[s], p.omega[s], dist, normal, w.velocity,
-                );
+                let k = kinematics::particle_wall(p.x[s], r, p.v[s], p.omega[s], dist, normal, w.velocity);
                 let params = &w.params[p.material[s] as usize];
                 let out = contact::evaluate(params, &k, r, p.mass[s], r * p.inv_inertia[s], dt, h);
                 if !out.alive {

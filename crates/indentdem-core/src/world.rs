@@ -17,7 +17,7 @@
 //! Every reduction has a fixed order, so results are bitwise identical for any number
 //! of threads.
 
-use crate::contact::{self, kinematics, ContactHistory};
+use crate::contact::{self, kinematics, ContactHistory, PairConst};
 use crate::counters::{Lap, StageCounters};
 use crate::error::{require_finite_vec, require_positive, Error, Result};
 use crate::integrate::{self, Found, Problem};
@@ -59,10 +59,7 @@ impl WorldConfig {
             return Err(Error::invalid(
                 "domain_hi",
                 format!("{:?}", self.domain_hi),
-                format!(
-                    "must be above domain_lo = {:?} in x, y and z",
-                    self.domain_lo
-                ),
+                format!("must be above domain_lo = {:?} in x, y and z", self.domain_lo),
             ));
         }
         require_finite_vec("gravity", self.gravity)?;
@@ -104,12 +101,7 @@ pub(crate) type CarriedPair = (u32, u32, ContactHistory);
 impl World {
     /// Build a world: validates everything, rejects overlapping particles, sorts and
     /// builds the neighbour list. `seed` seeds the world's random generator.
-    pub fn new(
-        cfg: WorldConfig,
-        materials: MaterialTable,
-        init: &ParticleInit,
-        seed: u64,
-    ) -> Result<Self> {
+    pub fn new(cfg: WorldConfig, materials: MaterialTable, init: &ParticleInit, seed: u64) -> Result<Self> {
         cfg.validate()?;
         let particles = Particles::from_init(init, materials.len())?;
         for (s, &x) in particles.x.iter().enumerate() {
@@ -117,10 +109,7 @@ impl World {
                 return Err(Error::invalid(
                     format!("positions[{}]", particles.tag[s]),
                     format!("{x:?}"),
-                    format!(
-                        "must lie inside the domain box {:?} .. {:?}",
-                        cfg.domain_lo, cfg.domain_hi
-                    ),
+                    format!("must lie inside the domain box {:?} .. {:?}", cfg.domain_lo, cfg.domain_hi),
                 ));
             }
         }
@@ -194,12 +183,7 @@ impl World {
     fn make_grid(&mut self) {
         let r_max = self.particles.radius.iter().cloned().fold(0.0, f64::max);
         let n = self.particles.len();
-        self.grid = CellGrid::new(
-            self.cfg.domain_lo,
-            self.cfg.domain_hi,
-            2.0 * r_max + self.cfg.skin,
-            4 * n + 4096,
-        );
+        self.grid = CellGrid::new(self.cfg.domain_lo, self.cfg.domain_hi, 2.0 * r_max + self.cfg.skin, 4 * n + 4096);
     }
 
     // ----- accessors -------------------------------------------------------------------
@@ -264,13 +248,7 @@ impl World {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .map_err(|e| {
-                Error::invalid(
-                    "threads",
-                    threads,
-                    format!("could not start the thread pool: {e}"),
-                )
-            })?;
+            .map_err(|e| Error::invalid("threads", threads, format!("could not start the thread pool: {e}")))?;
         self.pool = Some(Arc::new(pool));
         Ok(())
     }
@@ -286,17 +264,8 @@ impl World {
     /// Critical time step sqrt(m*/k*) [s] of the paper's Eq 12 for this world: the smallest
     /// particle mass and the largest stiffness of all interactions and enabled walls.
     pub fn critical_time_step(&self) -> f64 {
-        let m_min = self
-            .particles
-            .mass
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
-        let k_max = self
-            .walls
-            .iter()
-            .map(|w| w.material.stiffness)
-            .fold(self.materials.max_stiffness(), f64::max);
+        let m_min = self.particles.mass.iter().cloned().fold(f64::INFINITY, f64::min);
+        let k_max = self.walls.iter().map(|w| w.material.stiffness).fold(self.materials.max_stiffness(), f64::max);
         timestep::critical_time_step(m_min, k_max)
     }
 
@@ -312,22 +281,14 @@ impl World {
 
     /// Number of particle–wall contact records of enabled walls.
     pub fn wall_contact_count(&self) -> usize {
-        self.walls
-            .iter()
-            .filter(|w| w.enabled)
-            .map(|w| w.contacts.iter().filter(|c| c.active).count())
-            .sum()
+        self.walls.iter().filter(|w| w.enabled).map(|w| w.contacts.iter().filter(|c| c.active).count()).sum()
     }
 
     /// Set velocities [m/s] and optionally angular velocities [rad/s], rows in id order.
     pub fn set_velocities(&mut self, v: &[Vec3], w: &[Vec3]) -> Result<()> {
         let n = self.particles.len();
         if v.len() != n || !(w.is_empty() || w.len() == n) {
-            return Err(Error::invalid(
-                "velocities (length)",
-                v.len(),
-                format!("must have {n} rows"),
-            ));
+            return Err(Error::invalid("velocities (length)", v.len(), format!("must have {n} rows")));
         }
         for (k, &x) in v.iter().chain(w).enumerate() {
             require_finite_vec(&format!("velocities[{}]", k % n), x)?;
@@ -346,13 +307,7 @@ impl World {
 
     /// Add a wall; returns its id. Errors if the geometry or material is invalid or a
     /// particle penetrates it.
-    pub fn add_wall(
-        &mut self,
-        name: &str,
-        shape: WallShape,
-        material: WallMaterial,
-        enabled: bool,
-    ) -> Result<WallId> {
+    pub fn add_wall(&mut self, name: &str, shape: WallShape, material: WallMaterial, enabled: bool) -> Result<WallId> {
         let what = format!("wall '{name}'");
         let shape = shape.validated(&what)?;
         material.validate(&what)?;
@@ -467,14 +422,8 @@ impl World {
         let mut lap = Lap::start();
         let (dt, g) = (self.cfg.dt, self.cfg.gravity);
         // 1. first half kick + drift, with the guard.
-        let (max_d2, bad) = integrate::kick_drift(
-            &mut self.particles,
-            &self.x_ref,
-            dt,
-            g,
-            self.cfg.domain_lo,
-            self.cfg.domain_hi,
-        );
+        let (max_d2, bad) =
+            integrate::kick_drift(&mut self.particles, &self.x_ref, dt, g, self.cfg.domain_lo, self.cfg.domain_hi);
         self.check(bad)?;
         // 2. walls advance.
         let half_skin = 0.5 * self.cfg.skin;
@@ -525,10 +474,7 @@ impl World {
         );
         let (what, cause) = match problem {
             Problem::NonFinite => (
-                format!(
-                    "has a non-finite state (x = {:?}, v = {:?}, omega = {:?})",
-                    p.x[s], p.v[s], p.omega[s]
-                ),
+                format!("has a non-finite state (x = {:?}, v = {:?}, omega = {:?})", p.x[s], p.v[s], p.omega[s]),
                 dt_hint,
             ),
             Problem::LeftDomain => (
@@ -548,12 +494,7 @@ impl World {
                 dt_hint,
             ),
         };
-        Err(Error::Instability {
-            step: self.step,
-            tag: p.tag[s],
-            what,
-            cause,
-        })
+        Err(Error::Instability { step: self.step, tag: p.tag[s], what, cause })
     }
 
     // ----- neighbour lists --------------------------------------------------------------
@@ -577,28 +518,16 @@ impl World {
         let tag = &self.particles.tag;
         self.walls
             .iter()
-            .map(|w| {
-                w.contacts
-                    .iter()
-                    .filter(|c| c.active)
-                    .map(|c| (tag[c.slot as usize], c.hist))
-                    .collect()
-            })
+            .map(|w| w.contacts.iter().filter(|c| c.active).map(|c| (tag[c.slot as usize], c.hist)).collect())
             .collect()
     }
 
-    fn rebuild(
-        &mut self,
-        sort: bool,
-        carried: Vec<CarriedPair>,
-        carried_walls: Vec<Vec<(u32, ContactHistory)>>,
-    ) {
+    fn rebuild(&mut self, sort: bool, carried: Vec<CarriedPair>, carried_walls: Vec<Vec<(u32, ContactHistory)>>) {
         if sort {
             let grid = &self.grid;
             let p = &self.particles;
-            let mut keys: Vec<(u64, u32)> = (0..p.len())
-                .map(|s| (grid.linear(grid.coords(p.x[s])) as u64, s as u32))
-                .collect();
+            let mut keys: Vec<(u64, u32)> =
+                (0..p.len()).map(|s| (grid.linear(grid.coords(p.x[s])) as u64, s as u32)).collect();
             // Keys are unique per particle once the tag breaks ties: deterministic order.
             keys.par_sort_unstable_by_key(|&(cell, s)| (cell, p.tag[s as usize]));
             let perm: Vec<u32> = keys.iter().map(|&(_, s)| s).collect();
@@ -616,11 +545,7 @@ impl World {
 
     /// Build the pair list and wall candidates from `x_ref` and each wall's
     /// `shape_at_rebuild`, merging the carried contact histories (matched by tag).
-    fn build_lists(
-        &mut self,
-        carried: Vec<CarriedPair>,
-        carried_walls: Vec<Vec<(u32, ContactHistory)>>,
-    ) {
+    fn build_lists(&mut self, carried: Vec<CarriedPair>, carried_walls: Vec<Vec<(u32, ContactHistory)>>) {
         let n = self.particles.len();
         let slot_of = self.particles.slot_of_tag();
         // Carried pairs in slot terms, oriented i < j (the spring is seen from i).
@@ -646,12 +571,8 @@ impl World {
         }
 
         self.grid.build(&self.x_ref);
-        let (grid, x, radius, skin) = (
-            &self.grid,
-            &self.x_ref,
-            &self.particles.radius,
-            self.cfg.skin,
-        );
+        let (grid, x, radius, skin) = (&self.grid, &self.x_ref, &self.particles.radius, self.cfg.skin);
+        let (p, mats) = (&self.particles, &self.materials);
         let rows: Vec<Vec<Pair>> = (0..n)
             .into_par_iter()
             .with_min_len(256)
@@ -667,31 +588,31 @@ impl World {
                 });
                 near.sort_unstable();
                 let kept_i = &kept[kept_start[i] as usize..kept_start[i + 1] as usize];
-                merge_row(i as u32, &near, kept_i)
+                let mut row = merge_row(i as u32, &near, kept_i);
+                for pr in &mut row {
+                    pr.konst = pair_const(p, mats, i, pr.j as usize);
+                }
+                row
             })
             .collect();
         self.pairs = PairList::from_rows(rows);
 
         // Wall candidates: particles within the skin of the wall, plus carried contacts.
-        for (w, carried) in self.walls.iter_mut().zip(
-            carried_walls
-                .into_iter()
-                .chain(std::iter::repeat_with(Vec::new)),
-        ) {
+        for (w, carried) in self.walls.iter_mut().zip(carried_walls.into_iter().chain(std::iter::repeat_with(Vec::new)))
+        {
             if !w.enabled {
                 w.contacts.clear();
                 continue;
             }
             let shape = w.shape_at_rebuild;
+            let wall_params = &w.params;
             let mut slots: Vec<u32> = (0..n as u32)
                 .into_par_iter()
                 .with_min_len(1024)
                 .filter(|&s| shape.distance(x[s as usize]).0 - radius[s as usize] < skin)
                 .collect();
-            let mut hist: Vec<(u32, ContactHistory)> = carried
-                .into_iter()
-                .map(|(t, h)| (slot_of[t as usize], h))
-                .collect();
+            let mut hist: Vec<(u32, ContactHistory)> =
+                carried.into_iter().map(|(t, h)| (slot_of[t as usize], h)).collect();
             slots.extend(hist.iter().map(|&(s, _)| s));
             slots.sort_unstable();
             slots.dedup();
@@ -700,10 +621,10 @@ impl World {
             w.contacts = slots
                 .into_iter()
                 .map(|slot| {
-                    let mut c = WallContact {
-                        slot,
-                        ..Default::default()
-                    };
+                    let s = slot as usize;
+                    let params = &wall_params[p.material[s] as usize];
+                    let konst = PairConst::new(params, p.radius[s], p.mass[s], p.radius[s] * p.inv_inertia[s]);
+                    let mut c = WallContact { slot, konst, ..Default::default() };
                     if hi.peek().is_some_and(|&(s, _)| s == slot) {
                         c.active = true;
                         c.hist = hi.next().expect("peeked").1;
@@ -740,40 +661,30 @@ impl World {
         let p = &self.particles;
         let mats = &self.materials;
         let dt = self.cfg.dt;
-        self.pairs
-            .pairs
-            .par_iter_mut()
-            .with_min_len(512)
-            .for_each(|pr| {
-                let (i, j) = (pr.i as usize, pr.j as usize);
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                if !pr.active {
-                    let sum = ri + rj;
-                    if p.x[i].distance_squared(p.x[j]) > sum * sum {
-                        return;
-                    }
-                    // First touch (δ ≥ 0): a new record with δ_max = 0.
-                    pr.active = true;
-                    pr.hist = ContactHistory::default();
-                }
-                let k = kinematics::particle_pair(
-                    p.x[i], p.x[j], ri, rj, p.v[i], p.v[j], p.omega[i], p.omega[j],
-                );
-                let params = mats.pair(p.material[i], p.material[j]);
-                let (mi, mj) = (p.mass[i], p.mass[j]);
-                let r_eff = ri * rj / (ri + rj);
-                let m_eff = mi * mj / (mi + mj);
-                let lever = ri * p.inv_inertia[i] + rj * p.inv_inertia[j];
-                let out = contact::evaluate(params, &k, r_eff, m_eff, lever, dt, &mut pr.hist);
-                if !out.alive {
-                    pr.active = false;
-                    pr.hist = ContactHistory::default();
+        self.pairs.pairs.par_iter_mut().with_min_len(512).for_each(|pr| {
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            if !pr.active {
+                let sum = ri + rj;
+                if p.x[i].distance_squared(p.x[j]) > sum * sum {
                     return;
                 }
-                pr.force_i = out.force;
-                pr.torque_i = k.branch_i.cross(out.tangential) - out.roll_axis * (out.roll * ri);
-                pr.torque_j = k.branch_j.cross(-out.tangential) + out.roll_axis * (out.roll * rj);
-            });
+                // First touch (δ ≥ 0): a new record with δ_max = 0.
+                pr.active = true;
+                pr.hist = ContactHistory::default();
+            }
+            let k = kinematics::particle_pair(p.x[i], p.x[j], ri, rj, p.v[i], p.v[j], p.omega[i], p.omega[j]);
+            let params = mats.pair(p.material[i], p.material[j]);
+            let out = contact::evaluate_with(params, &k, &pr.konst, dt, &mut pr.hist);
+            if !out.alive {
+                pr.active = false;
+                pr.hist = ContactHistory::default();
+                return;
+            }
+            pr.force_i = out.force;
+            pr.torque_i = k.branch_i.cross(out.tangential) - out.roll_axis * (out.roll * ri);
+            pr.torque_j = k.branch_j.cross(-out.tangential) + out.roll_axis * (out.roll * rj);
+        });
     }
 
     fn compute_walls(&mut self) {
@@ -795,18 +706,8 @@ impl World {
                     c.active = true;
                     c.hist = ContactHistory::default();
                 }
-                let k =
-                    kinematics::particle_wall(p.x[s], r, p.v[s], p.omega[s], dist, normal, v_wall);
-                let lever = r * p.inv_inertia[s];
-                let out = contact::evaluate(
-                    &params[p.material[s] as usize],
-                    &k,
-                    r,
-                    p.mass[s],
-                    lever,
-                    dt,
-                    &mut c.hist,
-                );
+                let k = kinematics::particle_wall(p.x[s], r, p.v[s], p.omega[s], dist, normal, v_wall);
+                let out = contact::evaluate_with(&params[p.material[s] as usize], &k, &c.konst, dt, &mut c.hist);
                 if !out.alive {
                     c.active = false;
                     c.hist = ContactHistory::default();
@@ -822,29 +723,25 @@ impl World {
     fn gather(&mut self) {
         let pl = &self.pairs;
         let p = &mut self.particles;
-        p.f.par_iter_mut()
-            .zip(p.torque.par_iter_mut())
-            .enumerate()
-            .with_min_len(512)
-            .for_each(|(i, (f, t))| {
-                let mut fs = Vec3::ZERO;
-                let mut ts = Vec3::ZERO;
-                for pr in &pl.pairs[pl.fwd_start[i] as usize..pl.fwd_start[i + 1] as usize] {
-                    if pr.active {
-                        fs += pr.force_i;
-                        ts += pr.torque_i;
-                    }
+        p.f.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(i, (f, t))| {
+            let mut fs = Vec3::ZERO;
+            let mut ts = Vec3::ZERO;
+            for pr in &pl.pairs[pl.fwd_start[i] as usize..pl.fwd_start[i + 1] as usize] {
+                if pr.active {
+                    fs += pr.force_i;
+                    ts += pr.torque_i;
                 }
-                for &k in &pl.rev_pair[pl.rev_start[i] as usize..pl.rev_start[i + 1] as usize] {
-                    let pr = &pl.pairs[k as usize];
-                    if pr.active {
-                        fs -= pr.force_i;
-                        ts += pr.torque_j;
-                    }
+            }
+            for &k in &pl.rev_pair[pl.rev_start[i] as usize..pl.rev_start[i + 1] as usize] {
+                let pr = &pl.pairs[k as usize];
+                if pr.active {
+                    fs -= pr.force_i;
+                    ts += pr.torque_j;
                 }
-                *f = fs;
-                *t = ts;
-            });
+            }
+            *f = fs;
+            *t = ts;
+        });
         for w in &mut self.walls {
             let mut load = WallLoad::default();
             if w.enabled {
@@ -863,6 +760,13 @@ impl World {
     }
 }
 
+/// Constants of the pair of slots `i`, `j`: R* (paper Eq 5), m*, and the rolling lever.
+fn pair_const(p: &Particles, mats: &MaterialTable, i: usize, j: usize) -> PairConst {
+    let (ri, rj, mi, mj) = (p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
+    let lever = ri * p.inv_inertia[i] + rj * p.inv_inertia[j];
+    PairConst::new(mats.pair(p.material[i], p.material[j]), ri * rj / (ri + rj), mi * mj / (mi + mj), lever)
+}
+
 /// Merge the grid neighbours `near` (sorted) of particle `i` with its carried contacts
 /// `kept` (sorted by j) into one sorted row of pairs.
 fn merge_row(i: u32, near: &[u32], kept: &[(u32, u32, ContactHistory)]) -> Vec<Pair> {
@@ -872,23 +776,13 @@ fn merge_row(i: u32, near: &[u32], kept: &[(u32, u32, ContactHistory)]) -> Vec<P
         let ja = near.get(a).copied().unwrap_or(u32::MAX);
         let jb = kept.get(b).map_or(u32::MAX, |k| k.1);
         if jb <= ja {
-            row.push(Pair {
-                i,
-                j: jb,
-                active: true,
-                hist: kept[b].2,
-                ..Default::default()
-            });
+            row.push(Pair { i, j: jb, active: true, hist: kept[b].2, ..Default::default() });
             b += 1;
             if ja == jb {
                 a += 1;
             }
         } else {
-            row.push(Pair {
-                i,
-                j: ja,
-                ..Default::default()
-            });
+            row.push(Pair { i, j: ja, ..Default::default() });
             a += 1;
         }
     }

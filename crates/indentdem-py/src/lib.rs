@@ -17,45 +17,28 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 
-create_exception!(
-    indentdem,
-    IndentdemError,
-    PyException,
-    "Base class of all indentdem errors."
-);
+create_exception!(indentdem, IndentdemError, PyException, "Base class of all indentdem errors.");
 create_exception!(
     indentdem,
     ConfigError,
     IndentdemError,
     "An invalid parameter: names it, its value and what is allowed."
 );
-create_exception!(
-    indentdem,
-    OverlapError,
-    ConfigError,
-    "Particles overlap each other or a wall when built."
-);
+create_exception!(indentdem, OverlapError, ConfigError, "Particles overlap each other or a wall when built.");
 create_exception!(
     indentdem,
     InstabilityError,
     IndentdemError,
     "The simulation became unphysical (non-finite, runaway, escaped)."
 );
-create_exception!(
-    indentdem,
-    CheckpointError,
-    IndentdemError,
-    "A checkpoint could not be written or read."
-);
+create_exception!(indentdem, CheckpointError, IndentdemError, "A checkpoint could not be written or read.");
 
 /// Map a core error to its Python exception, once.
 fn py_err(e: Error) -> PyErr {
     let msg = e.to_string();
     match e {
         Error::InvalidParameter { .. } | Error::NoSuchWall(_) => ConfigError::new_err(msg),
-        Error::OverlapAtStart { .. } | Error::ParticleInsideWall { .. } => {
-            OverlapError::new_err(msg)
-        }
+        Error::OverlapAtStart { .. } | Error::ParticleInsideWall { .. } => OverlapError::new_err(msg),
         Error::Instability { .. } => InstabilityError::new_err(msg),
         Error::Checkpoint { .. } => CheckpointError::new_err(msg),
     }
@@ -65,34 +48,22 @@ fn rows3(name: &str, a: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<Vec<Vec3>
     let Some(a) = a else { return Ok(Vec::new()) };
     let a = a.as_array();
     if a.ncols() != 3 {
-        return Err(ConfigError::new_err(format!(
-            "invalid {name}: shape {:?}, must be (N, 3)",
-            a.shape()
-        )));
+        return Err(ConfigError::new_err(format!("invalid {name}: shape {:?}, must be (N, 3)", a.shape())));
     }
-    Ok(a.rows()
-        .into_iter()
-        .map(|r| Vec3::new(r[0], r[1], r[2]))
-        .collect())
+    Ok(a.rows().into_iter().map(|r| Vec3::new(r[0], r[1], r[2])).collect())
 }
 
 fn to_array3<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f64>> {
     let flat: Vec<f64> = v.iter().flat_map(|p| p.to_array()).collect();
-    Array2::from_shape_vec((v.len(), 3), flat)
-        .expect("shape")
-        .into_pyarray(py)
+    Array2::from_shape_vec((v.len(), 3), flat).expect("shape").into_pyarray(py)
 }
 
 fn interaction(d: &Bound<'_, PyDict>) -> PyResult<(u32, u32, Interaction)> {
     let get = |k: &str| -> PyResult<f64> {
-        d.get_item(k)?
-            .ok_or_else(|| ConfigError::new_err(format!("interaction is missing '{k}'")))?
-            .extract()
+        d.get_item(k)?.ok_or_else(|| ConfigError::new_err(format!("interaction is missing '{k}'")))?.extract()
     };
     let id = |k: &str| -> PyResult<u32> {
-        d.get_item(k)?
-            .ok_or_else(|| ConfigError::new_err(format!("interaction is missing '{k}'")))?
-            .extract()
+        d.get_item(k)?.ok_or_else(|| ConfigError::new_err(format!("interaction is missing '{k}'")))?.extract()
     };
     Ok((
         id("a")?,
@@ -150,10 +121,7 @@ impl PyWorld {
             skin,
             sort_every,
         };
-        let entries = interactions
-            .iter()
-            .map(interaction)
-            .collect::<PyResult<Vec<_>>>()?;
+        let entries = interactions.iter().map(interaction).collect::<PyResult<Vec<_>>>()?;
         let table = MaterialTable::new(n_materials, &entries).map_err(py_err)?;
         let init = ParticleInit {
             positions: rows3("positions", Some(positions))?,
@@ -165,9 +133,7 @@ impl PyWorld {
             angular_velocities: rows3("angular_velocities", angular_velocities)?,
             allow_overlap,
         };
-        Ok(PyWorld {
-            inner: World::new(cfg, table, &init, seed).map_err(py_err)?,
-        })
+        Ok(PyWorld { inner: World::new(cfg, table, &init, seed).map_err(py_err)? })
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -185,45 +151,23 @@ impl PyWorld {
     ) -> PyResult<usize> {
         let point = Vec3::from_array(point);
         let shape = match kind {
-            "plane" => WallShape::Plane {
-                point,
-                normal: Vec3::from_array(normal_or_radius.extract()?),
-            },
-            "cylinder" => WallShape::CylinderInside {
-                center: point,
-                radius: normal_or_radius.extract()?,
-            },
-            "sphere" => WallShape::Sphere {
-                center: point,
-                radius: normal_or_radius.extract()?,
-            },
+            "plane" => WallShape::Plane { point, normal: Vec3::from_array(normal_or_radius.extract()?) },
+            "cylinder" => WallShape::CylinderInside { center: point, radius: normal_or_radius.extract()? },
+            "sphere" => WallShape::Sphere { center: point, radius: normal_or_radius.extract()? },
             other => {
-                return Err(ConfigError::new_err(format!(
-                    "unknown wall kind '{other}' (plane, cylinder, sphere)"
-                )))
+                return Err(ConfigError::new_err(format!("unknown wall kind '{other}' (plane, cylinder, sphere)")))
             }
         };
-        let material = WallMaterial {
-            stiffness,
-            restitution,
-            mu,
-            mu_r,
-        };
-        self.inner
-            .add_wall(name, shape, material, enabled)
-            .map_err(py_err)
+        let material = WallMaterial { stiffness, restitution, mu, mu_r };
+        self.inner.add_wall(name, shape, material, enabled).map_err(py_err)
     }
 
     fn set_wall_velocity(&mut self, id: usize, v: [f64; 3]) -> PyResult<()> {
-        self.inner
-            .set_wall_velocity(id, Vec3::from_array(v))
-            .map_err(py_err)
+        self.inner.set_wall_velocity(id, Vec3::from_array(v)).map_err(py_err)
     }
 
     fn translate_wall(&mut self, id: usize, dx: [f64; 3]) -> PyResult<()> {
-        self.inner
-            .translate_wall(id, Vec3::from_array(dx))
-            .map_err(py_err)
+        self.inner.translate_wall(id, Vec3::from_array(dx)).map_err(py_err)
     }
 
     fn set_wall_enabled(&mut self, id: usize, enabled: bool) -> PyResult<()> {
@@ -306,45 +250,17 @@ impl PyWorld {
     /// Particle–particle contact records: ids, δ_max, spring (seen from `id_i`), force on `id_i`.
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let p = self.inner.particles();
-        let active: Vec<_> = self
-            .inner
-            .pair_list()
-            .pairs
-            .iter()
-            .filter(|c| c.active)
-            .collect();
+        let active: Vec<_> = self.inner.pair_list().pairs.iter().filter(|c| c.active).collect();
         let d = PyDict::new(py);
-        d.set_item(
-            "id_i",
-            PyArray1::from_vec(py, active.iter().map(|c| p.tag[c.i as usize]).collect()),
-        )?;
-        d.set_item(
-            "id_j",
-            PyArray1::from_vec(py, active.iter().map(|c| p.tag[c.j as usize]).collect()),
-        )?;
-        d.set_item(
-            "delta_max",
-            PyArray1::from_vec(py, active.iter().map(|c| c.hist.delta_max).collect()),
-        )?;
-        d.set_item(
-            "spring",
-            to_array3(
-                py,
-                &active.iter().map(|c| c.hist.spring).collect::<Vec<_>>(),
-            ),
-        )?;
-        d.set_item(
-            "force_i",
-            to_array3(py, &active.iter().map(|c| c.force_i).collect::<Vec<_>>()),
-        )?;
+        d.set_item("id_i", PyArray1::from_vec(py, active.iter().map(|c| p.tag[c.i as usize]).collect()))?;
+        d.set_item("id_j", PyArray1::from_vec(py, active.iter().map(|c| p.tag[c.j as usize]).collect()))?;
+        d.set_item("delta_max", PyArray1::from_vec(py, active.iter().map(|c| c.hist.delta_max).collect()))?;
+        d.set_item("spring", to_array3(py, &active.iter().map(|c| c.hist.spring).collect::<Vec<_>>()))?;
+        d.set_item("force_i", to_array3(py, &active.iter().map(|c| c.force_i).collect::<Vec<_>>()))?;
         Ok(d)
     }
 
-    fn set_velocities(
-        &mut self,
-        v: PyReadonlyArray2<'_, f64>,
-        w: Option<PyReadonlyArray2<'_, f64>>,
-    ) -> PyResult<()> {
+    fn set_velocities(&mut self, v: PyReadonlyArray2<'_, f64>, w: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<()> {
         let v = rows3("velocities", Some(v))?;
         let w = rows3("angular_velocities", w)?;
         self.inner.set_velocities(&v, &w).map_err(py_err)
@@ -357,9 +273,7 @@ impl PyWorld {
 
     #[staticmethod]
     fn load_checkpoint(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let w = py
-            .detach(|| World::load_checkpoint(&path))
-            .map_err(py_err)?;
+        let w = py.detach(|| World::load_checkpoint(&path)).map_err(py_err)?;
         Ok(PyWorld { inner: w })
     }
 
@@ -437,14 +351,10 @@ fn pasha_trace<'py>(
     radius_2: f64,
     overlaps: PyReadonlyArray1<'_, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let law = contact::pasha2014::validated_law(k_e, k_p, k_cp, surface_energy, radius_1, radius_2)
-        .map_err(py_err)?;
+    let law = contact::pasha2014::validated_law(k_e, k_p, k_cp, surface_energy, radius_1, radius_2).map_err(py_err)?;
     let path = overlaps.as_array().to_vec();
     if let Some(k) = path.iter().position(|d| !d.is_finite()) {
-        return Err(ConfigError::new_err(format!(
-            "invalid overlaps[{k}] = {}: must be finite (m)",
-            path[k]
-        )));
+        return Err(ConfigError::new_err(format!("invalid overlaps[{k}] = {}: must be finite (m)", path[k])));
     }
     Ok(PyArray1::from_vec(py, law.trace(&path)))
 }
@@ -462,8 +372,7 @@ fn pasha_lines<'py>(
     radius_2: f64,
     delta_max: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let law = contact::pasha2014::validated_law(k_e, k_p, k_cp, surface_energy, radius_1, radius_2)
-        .map_err(py_err)?;
+    let law = contact::pasha2014::validated_law(k_e, k_p, k_cp, surface_energy, radius_1, radius_2).map_err(py_err)?;
     let l = law.lines(delta_max);
     let d = PyDict::new(py);
     d.set_item("f_ce", law.f_ce)?;
@@ -488,30 +397,12 @@ fn generate_column<'py>(
     die_radius: f64,
     base_z: f64,
     packing: f64,
-) -> PyResult<(
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    f64,
-    f64,
-)> {
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>, f64, f64)> {
     let sizes = SizeDistribution::new(diameters, frequencies).map_err(py_err)?;
     let mut rng = generate::seeded_rng(seed);
-    let c = generate::column_in_cylinder(
-        &mut rng,
-        n,
-        &sizes,
-        Vec3::from_array(center),
-        die_radius,
-        base_z,
-        packing,
-    )
-    .map_err(py_err)?;
-    Ok((
-        to_array3(py, &c.positions),
-        PyArray1::from_vec(py, c.radii),
-        c.top,
-        c.packing_fraction,
-    ))
+    let c = generate::column_in_cylinder(&mut rng, n, &sizes, Vec3::from_array(center), die_radius, base_z, packing)
+        .map_err(py_err)?;
+    Ok((to_array3(py, &c.positions), PyArray1::from_vec(py, c.radii), c.top, c.packing_fraction))
 }
 
 /// Δt = ζ·sqrt(m*/k*) with m* = m_smallest/2, k* = k_largest/2 (paper Eqs 12–15) [s].

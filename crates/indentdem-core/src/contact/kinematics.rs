@@ -59,15 +59,7 @@ pub fn particle_pair(
 /// angular velocity `w`) and a wall at distance `dist` from the centre along `normal`
 /// (unit, pointing from the wall to the particle), the wall moving at `v_wall`.
 #[inline]
-pub fn particle_wall(
-    x: Vec3,
-    r: f64,
-    v: Vec3,
-    w: Vec3,
-    dist: f64,
-    normal: Vec3,
-    v_wall: Vec3,
-) -> ContactKinematics {
+pub fn particle_wall(x: Vec3, r: f64, v: Vec3, w: Vec3, dist: f64, normal: Vec3, v_wall: Vec3) -> ContactKinematics {
     let overlap = r - dist;
     let branch_i = -normal * (r - 0.5 * overlap);
     let v_rel = v + w.cross(branch_i) - v_wall;

@@ -16,5 +16,5 @@ pub mod pasha2014;
 pub mod rolling;
 pub mod tangential;
 
-pub use model::{evaluate, ContactHistory, ContactOutput};
+pub use model::{evaluate, evaluate_with, ContactHistory, ContactOutput, PairConst};
 pub use pasha2014::PashaNormal;

@@ -36,6 +36,34 @@ pub struct ContactOutput {
     pub alive: bool,
 }
 
+/// Constants of one pair, computed once per neighbour-list build (they depend only on the
+/// two particles and their materials).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairConst {
+    /// JKR pull-off force f_ce = (3/2)·π·R*·Γ [N] (paper Eq 4).
+    pub f_ce: f64,
+    /// Normal dashpot coefficient c_n = 2β·sqrt(k_e·m*) [N·s/m] (SPEC §2.3).
+    pub c_n: f64,
+    /// Tangential dashpot coefficient c_t = 2β·sqrt(k_t·m*) [N·s/m].
+    pub c_t: f64,
+    /// R_i/I_i + R_j/I_j [1/(kg·m)]: how fast a rolling resistance changes ω_rel.
+    pub lever: f64,
+}
+
+impl PairConst {
+    /// Constants for reduced radius `r_eff` R* [m], effective mass `m_eff` m* [kg] and
+    /// `lever` [1/(kg·m)].
+    #[inline]
+    pub fn new(p: &ContactParams, r_eff: f64, m_eff: f64, lever: f64) -> Self {
+        PairConst {
+            f_ce: p.f_ce_per_r * r_eff,
+            c_n: dashpot(p.beta, p.k_e, m_eff),
+            c_t: dashpot(p.beta, p.k_t, m_eff),
+            lever,
+        }
+    }
+}
+
 /// Evaluate one existing contact. `r_eff` R* [m], `m_eff` m* [kg], `lever` R_i/I_i + R_j/I_j
 /// [1/(kg·m)], `dt` [s]. Updates `h` (δ_max and the tangential spring).
 #[inline]
@@ -48,38 +76,34 @@ pub fn evaluate(
     dt: f64,
     h: &mut ContactHistory,
 ) -> ContactOutput {
-    let law = PashaNormal {
-        k_p: p.k_p,
-        k_e: p.k_e,
-        k_cp: p.k_cp,
-        f_ce: p.f_ce_per_r * r_eff,
-    };
+    evaluate_with(p, k, &PairConst::new(p, r_eff, m_eff, lever), dt, h)
+}
+
+/// [`evaluate`] with the pair's constants precomputed (the form the step loop uses).
+#[inline]
+pub fn evaluate_with(
+    p: &ContactParams,
+    k: &ContactKinematics,
+    c: &PairConst,
+    dt: f64,
+    h: &mut ContactHistory,
+) -> ContactOutput {
+    let law = PashaNormal { k_p: p.k_p, k_e: p.k_e, k_cp: p.k_cp, f_ce: c.f_ce };
     let n = law.force(k.overlap, &mut h.delta_max);
     if n.branch == Branch::Detached {
         // Branch 4: no force, friction, damping or rolling; the spring is reset.
         h.spring = Vec3::ZERO;
-        return ContactOutput {
-            alive: !n.delete,
-            ..Default::default()
-        };
+        return ContactOutput { alive: !n.delete, ..Default::default() };
     }
     // SPEC §2.3 dashpot, added to the elasto-plastic force while attached.
-    let mut f_normal = n.force + dashpot(p.beta, p.k_e, m_eff) * k.v_n;
+    let mut f_normal = n.force + c.c_n * k.v_n;
     if !p.tensile {
         f_normal = f_normal.max(0.0); // walls: the normal force never becomes tensile
     }
     // SPEC §2.2 / paper Eq 7: sliding limit μ(|f_n| + 2|f_cp|), elasto-plastic force only.
     let limit = p.mu * (n.force.abs() + 2.0 * n.pull_off.abs());
-    let c_t = dashpot(p.beta, p.k_t, m_eff);
-    let tangential = spring_force(&mut h.spring, k.normal, k.v_t, dt, p.k_t, c_t, limit);
+    let tangential = spring_force(&mut h.spring, k.normal, k.v_t, dt, p.k_t, c.c_t, limit);
     // SPEC §2.4 rolling torque.
-    let (roll, roll_axis) = rolling_resistance(p.mu_r, n.force.abs(), k.omega_rel, dt, lever);
-    ContactOutput {
-        force: k.normal * f_normal + tangential,
-        tangential,
-        normal: n.force,
-        roll,
-        roll_axis,
-        alive: true,
-    }
+    let (roll, roll_axis) = rolling_resistance(p.mu_r, n.force.abs(), k.omega_rel, dt, c.lever);
+    ContactOutput { force: k.normal * f_normal + tangential, tangential, normal: n.force, roll, roll_axis, alive: true }
 }

@@ -73,13 +73,7 @@ impl PashaNormal {
         let f_cp = self.f_ce + self.k_cp * delta_p; // paper Eq 6, with δ_p as α_p (choice)
         let delta_cp = delta_p - f_cp / self.k_e; // α_cp
         let delta_fp = delta_cp - (4.0 / 9.0) * f_cp / self.k_e; // α_fp: force −(5/9)·f_cp
-        PashaLines {
-            f_max,
-            delta_p,
-            f_cp,
-            delta_cp,
-            delta_fp,
-        }
+        PashaLines { f_max, delta_p, f_cp, delta_cp, delta_fp }
     }
 
     /// Force at overlap `delta` [m] for a contact that exists, updating `delta_max` on the
@@ -90,12 +84,7 @@ impl PashaNormal {
             // Branch 1, plastic loading (paper Fig 1, loading line of slope k_p).
             *delta_max = delta;
             let l = self.lines(delta);
-            return NormalForce {
-                force: l.f_max,
-                pull_off: l.f_cp,
-                branch: Branch::Loading,
-                delete: false,
-            };
+            return NormalForce { force: l.f_max, pull_off: l.f_cp, branch: Branch::Loading, delete: false };
         }
         let l = self.lines(*delta_max);
         if delta >= l.delta_cp {
@@ -109,20 +98,10 @@ impl PashaNormal {
         } else if delta >= l.delta_fp {
             // Branch 3, adhesive: f = −f_cp − k_e·(δ − δ_cp).
             let force = -l.f_cp - self.k_e * (delta - l.delta_cp);
-            NormalForce {
-                force,
-                pull_off: l.f_cp,
-                branch: Branch::Adhesive,
-                delete: false,
-            }
+            NormalForce { force, pull_off: l.f_cp, branch: Branch::Adhesive, delete: false }
         } else {
             // Branch 4, detached; the record is deleted below min(δ_fp, 0).
-            NormalForce {
-                force: 0.0,
-                pull_off: l.f_cp,
-                branch: Branch::Detached,
-                delete: delta < l.delta_fp.min(0.0),
-            }
+            NormalForce { force: 0.0, pull_off: l.f_cp, branch: Branch::Detached, delete: delta < l.delta_fp.min(0.0) }
         }
     }
 
@@ -183,27 +162,14 @@ pub fn validated_law(
     require_positive("PashaNormal.k_e", k_e, "N/m")?;
     require_positive("PashaNormal.k_p", k_p, "N/m")?;
     if k_p > k_e {
-        return Err(Error::invalid(
-            "PashaNormal.k_p",
-            k_p,
-            format!("must satisfy 0 < k_p <= k_e (k_e = {k_e} N/m)"),
-        ));
+        return Err(Error::invalid("PashaNormal.k_p", k_p, format!("must satisfy 0 < k_p <= k_e (k_e = {k_e} N/m)")));
     }
     require_non_negative("PashaNormal.k_cp", k_cp, "N/m")?;
     require_non_negative("PashaNormal.surface_energy", surface_energy, "J/m^2")?;
     require_positive("radius_1", radius_1, "m")?;
     if !(radius_2 > 0.0) || radius_2.is_nan() {
-        return Err(Error::invalid(
-            "radius_2",
-            radius_2,
-            "must be > 0 m (inf for a flat wall)",
-        ));
+        return Err(Error::invalid("radius_2", radius_2, "must be > 0 m (inf for a flat wall)"));
     }
     let r_eff = reduced_radius(radius_1, radius_2);
-    Ok(PashaNormal {
-        k_p,
-        k_e,
-        k_cp,
-        f_ce: jkr_pull_off(r_eff, surface_energy),
-    })
+    Ok(PashaNormal { k_p, k_e, k_cp, f_ce: jkr_pull_off(r_eff, surface_energy) })
 }

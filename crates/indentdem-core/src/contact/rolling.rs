@@ -12,23 +12,13 @@ use crate::math::Vec3;
 /// `lever` = R_i/I_i + R_j/I_j [1/(kg·m)] (only R_i/I_i for a wall): how fast a unit of `m`
 /// changes ω_rel.
 #[inline]
-pub fn rolling_resistance(
-    mu_r: f64,
-    f_n_abs: f64,
-    omega_rel: Vec3,
-    dt: f64,
-    lever: f64,
-) -> (f64, Vec3) {
+pub fn rolling_resistance(mu_r: f64, f_n_abs: f64, omega_rel: Vec3, dt: f64, lever: f64) -> (f64, Vec3) {
     let w = omega_rel.length();
     if w == 0.0 || mu_r == 0.0 {
         return (0.0, Vec3::ZERO);
     }
     let full = mu_r * f_n_abs;
     // Cap: dt·m·lever ≤ |ω_rel|, so one step cannot reverse the relative rotation.
-    let cap = if lever > 0.0 {
-        w / (dt * lever)
-    } else {
-        f64::INFINITY
-    };
+    let cap = if lever > 0.0 { w / (dt * lever) } else { f64::INFINITY };
     (full.min(cap), omega_rel / w)
 }

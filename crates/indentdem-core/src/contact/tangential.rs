@@ -13,25 +13,13 @@ use crate::math::Vec3;
 /// Update the spring `spring` [m] of a contact with unit normal `n`, tangential relative
 /// velocity `v_t` [m/s] over `dt` [s]; returns the tangential force on particle i [N].
 #[inline]
-pub fn spring_force(
-    spring: &mut Vec3,
-    n: Vec3,
-    v_t: Vec3,
-    dt: f64,
-    k_t: f64,
-    c_t: f64,
-    limit: f64,
-) -> Vec3 {
+pub fn spring_force(spring: &mut Vec3, n: Vec3, v_t: Vec3, dt: f64, k_t: f64, c_t: f64, limit: f64) -> Vec3 {
     // Rotate the stored spring into the current tangent plane, keeping its length.
     let len2 = spring.length_squared();
     if len2 > 0.0 {
         let projected = *spring - n * n.dot(*spring);
         let plen2 = projected.length_squared();
-        *spring = if plen2 > 0.0 {
-            projected * (len2 / plen2).sqrt()
-        } else {
-            Vec3::ZERO
-        };
+        *spring = if plen2 > 0.0 { projected * (len2 / plen2).sqrt() } else { Vec3::ZERO };
     }
     *spring += v_t * dt;
     let trial = -k_t * *spring - c_t * v_t;

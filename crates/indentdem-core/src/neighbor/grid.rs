@@ -29,16 +29,8 @@ impl CellGrid {
             ];
             if dims[0] * dims[1] * dims[2] <= max_cells.max(1) {
                 // Stretch cells to fill the box exactly (each cell ≥ min_cell).
-                let size = (ext.x / dims[0] as f64)
-                    .min(ext.y / dims[1] as f64)
-                    .min(ext.z / dims[2] as f64);
-                return CellGrid {
-                    lo,
-                    inv_cell: 1.0 / size.max(min_cell),
-                    dims,
-                    start: Vec::new(),
-                    items: Vec::new(),
-                };
+                let size = (ext.x / dims[0] as f64).min(ext.y / dims[1] as f64).min(ext.z / dims[2] as f64);
+                return CellGrid { lo, inv_cell: 1.0 / size.max(min_cell), dims, start: Vec::new(), items: Vec::new() };
             }
             cell *= 1.25;
         }
@@ -49,11 +41,7 @@ impl CellGrid {
     pub fn coords(&self, x: Vec3) -> [usize; 3] {
         let r = (x - self.lo) * self.inv_cell;
         let c = |v: f64, d: usize| (v.max(0.0) as usize).min(d - 1);
-        [
-            c(r.x, self.dims[0]),
-            c(r.y, self.dims[1]),
-            c(r.z, self.dims[2]),
-        ]
+        [c(r.x, self.dims[0]), c(r.y, self.dims[1]), c(r.z, self.dims[2])]
     }
 
     /// Linear index of a cell (x fastest).
@@ -65,10 +53,7 @@ impl CellGrid {
     /// Bucket the particles at positions `x` by cell.
     pub fn build(&mut self, x: &[Vec3]) {
         let ncell = self.dims[0] * self.dims[1] * self.dims[2];
-        let cell_of: Vec<u32> = x
-            .iter()
-            .map(|&p| self.linear(self.coords(p)) as u32)
-            .collect();
+        let cell_of: Vec<u32> = x.iter().map(|&p| self.linear(self.coords(p)) as u32).collect();
         self.start.clear();
         self.start.resize(ncell + 1, 0);
         for &c in &cell_of {

@@ -2,7 +2,7 @@
 //! history and last outputs stored next to it, and a reverse index so that every
 //! particle can sum its own contacts in a fixed order (no atomics, any thread count).
 
-use crate::contact::ContactHistory;
+use crate::contact::{ContactHistory, PairConst};
 use crate::math::Vec3;
 
 /// One neighbour pair of the list.
@@ -16,6 +16,8 @@ pub struct Pair {
     pub active: bool,
     /// Contact history (δ_max, tangential spring seen from i).
     pub hist: ContactHistory,
+    /// Constants of the pair (pull-off force, dashpots, rolling lever).
+    pub konst: PairConst,
     /// Force on i [N] (valid while active; j gets the opposite).
     pub force_i: Vec3,
     /// Torque on i [N·m].
@@ -63,12 +65,7 @@ impl PairList {
             rev_pair[fill[p.j as usize] as usize] = k as u32;
             fill[p.j as usize] += 1;
         }
-        PairList {
-            pairs,
-            fwd_start,
-            rev_start,
-            rev_pair,
-        }
+        PairList { pairs, fwd_start, rev_start, rev_pair }
     }
 
     /// Number of pairs with a contact record.

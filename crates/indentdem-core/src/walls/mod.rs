@@ -4,7 +4,7 @@
 //! on and off, and reports each step the total force and torque the particles exert
 //! on it. Its contacts with particles keep the same history as particle contacts.
 
-use crate::contact::ContactHistory;
+use crate::contact::{ContactHistory, PairConst};
 use crate::error::{require_finite_vec, require_positive, Error, Result};
 use crate::materials::{ContactParams, WallMaterial};
 use crate::math::Vec3;
@@ -62,9 +62,7 @@ impl WallShape {
     pub fn translate(&mut self, dx: Vec3) {
         match self {
             WallShape::Plane { point, .. } => *point += dx,
-            WallShape::CylinderInside { center, .. } | WallShape::Sphere { center, .. } => {
-                *center += dx
-            }
+            WallShape::CylinderInside { center, .. } | WallShape::Sphere { center, .. } => *center += dx,
         }
     }
 
@@ -90,10 +88,7 @@ impl WallShape {
                         "must be a non-zero vector",
                     ));
                 }
-                Ok(WallShape::Plane {
-                    point,
-                    normal: normal / len,
-                })
+                Ok(WallShape::Plane { point, normal: normal / len })
             }
             WallShape::CylinderInside { center, radius } | WallShape::Sphere { center, radius } => {
                 require_finite_vec(&format!("{what}.center"), center)?;
@@ -124,6 +119,8 @@ pub struct WallContact {
     pub active: bool,
     /// Contact history.
     pub hist: ContactHistory,
+    /// Constants of the particle–wall pair.
+    pub konst: PairConst,
     /// Force on the particle [N] (valid while active).
     pub force: Vec3,
     /// Torque on the particle [N·m] (valid while active).

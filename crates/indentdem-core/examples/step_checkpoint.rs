@@ -1,0 +1,38 @@
+//! Step a checkpointed world N times and print the time per stage: the profiling
+//! harness for the step kernel (e.g. under `valgrind --tool=callgrind`).
+//!
+//! Usage: `cargo run --release --example step_checkpoint -- FILE [STEPS] [THREADS] [DT]`
+
+use indentdem_core::world::World;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let path = args.get(1).expect("usage: step_checkpoint FILE [STEPS] [THREADS] [DT]");
+    let steps: u64 = args.get(2).map_or(100, |s| s.parse().expect("STEPS"));
+    let threads: usize = args.get(3).map_or(1, |s| s.parse().expect("THREADS"));
+    let mut world = World::load_checkpoint(std::path::Path::new(path)).expect("checkpoint");
+    if let Some(dt) = args.get(4) {
+        world.set_dt(dt.parse().expect("DT")).expect("dt");
+    }
+    world.set_threads(threads).expect("threads");
+    let t0 = Instant::now();
+    world.run(steps).expect("run");
+    let wall = t0.elapsed().as_secs_f64();
+    let n = world.particles().len() as f64;
+    let c = world.counters;
+    println!(
+        "{} particles, {steps} steps, {threads} threads: {:.3} s, {:.3e} particle-steps/s; \
+         integrate {:.3} neighbor {:.3} pairs {:.3} walls {:.3} gather {:.3} s; rebuilds {}; digest {}",
+        n,
+        wall,
+        n * steps as f64 / wall,
+        c.integrate_ns as f64 * 1e-9,
+        c.neighbor_ns as f64 * 1e-9,
+        c.pairs_ns as f64 * 1e-9,
+        c.walls_ns as f64 * 1e-9,
+        c.gather_ns as f64 * 1e-9,
+        c.rebuilds,
+        world.state_digest()
+    );
+}
