@@ -16,17 +16,10 @@ import indentdem
 from indentdem import Interaction, Simulation, WallMaterial
 from indentdem.materials import PAPER_SIZE_DISTRIBUTION
 
-#: Radius of the reference sphere, a 1 mm sphere [m].
+#: Radius of the reference sphere (1 mm diameter, the paper's mean size) [m].
 RADIUS = 0.5e-3
 #: Particle density of the paper [kg/m³].
 DENSITY = 2500.0
-#: Gravity [m/s²] (SPEC: 9.81 along −z).
-G = 9.81
-
-
-def sphere_mass(radius: float = RADIUS, density: float = DENSITY) -> float:
-    """Mass of a solid sphere [kg]."""
-    return density * 4.0 / 3.0 * math.pi * radius**3
 
 
 def two_spheres(

@@ -127,15 +127,28 @@ class Simulation:
                 m = density * 4.0 / 3.0 * np.pi * r**3
             else:
                 m = _rows("masses", masses, n)
-            mats = np.ascontiguousarray(np.broadcast_to(materials, (n,)))
-            if mats.ndim != 1 or not np.issubdtype(mats.dtype, np.integer) or (mats < 0).any():
-                raise ConfigError(f"invalid materials: must be non-negative integer ids, shape ({n},)")
-            mats = mats.astype(np.uint32)
+            if n == 0:
+                raise ConfigError("invalid positions: shape (0, 3), at least one particle is needed")
+            mats = np.asarray(materials)
+            if mats.ndim == 0:
+                mats = np.full(n, mats)
+            if mats.shape != (n,):
+                raise ConfigError(f"invalid materials: shape {mats.shape}, must be ({n},) or a scalar")
+            ids = np.asarray(mats, dtype=np.float64)
+            bad = np.flatnonzero(~np.isfinite(ids) | (ids < 0) | (ids != np.round(ids)))
+            if bad.size:
+                k = int(bad[0])
+                raise ConfigError(f"invalid materials[{k}] = {mats[k]!r}: material ids must be integers >= 0")
+            mats = ids.astype(np.uint32)
             if isinstance(interactions, Interaction):
                 table = {(0, 0): interactions}
             else:
                 table = dict(interactions)
-            n_materials = 1 + max([max(a, b) for a, b in table] + [int(mats.max())])
+            if not table:
+                raise ConfigError("invalid interactions: empty; give one Interaction per pair of material ids")
+            # Material ids are those the interactions name; a particle's id beyond them is
+            # reported by the engine as materials[k].
+            n_materials = 1 + max(max(int(a), int(b)) for a, b in table)
             lo, hi = domain
             self._w = _core.World(
                 domain_lo=[float(v) for v in lo],

@@ -148,7 +148,10 @@ def test_the_reference_build_is_valid():
     assert build().n_particles == 5
 
 
-@pytest.mark.parametrize("positions", [np.zeros((5, 2)), np.zeros((5, 4)), np.zeros(15), np.zeros((0, 3))])
+@pytest.mark.parametrize(
+    "positions", [np.zeros((5, 2)), np.zeros((5, 4)), np.zeros(15), np.zeros((0, 3))],
+    ids=["N_by_2", "N_by_4", "flat", "no_particles"],
+)
 def test_positions_of_the_wrong_shape_are_rejected(positions):
     with pytest.raises(indentdem.ConfigError) as exc:
         build(positions=positions)

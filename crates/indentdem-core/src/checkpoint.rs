@@ -57,6 +57,8 @@ struct Snapshot {
     time: f64,
     step: u64,
     rebuilds: u64,
+    #[serde(default)]
+    needs_rebuild: bool,
     rng: ChaCha8Rng,
 }
 
@@ -105,6 +107,7 @@ impl World {
             time: self.time,
             step: self.step,
             rebuilds: self.rebuilds,
+            needs_rebuild: self.needs_rebuild,
             rng: self.rng.clone(),
         };
         rmp_serde::to_vec_named(&snap).expect("serializing plain data cannot fail")
@@ -186,6 +189,7 @@ impl World {
         {
             return Err(ck_err(p, "contact refers to a particle that does not exist"));
         }
+        let s_needs_rebuild = s.needs_rebuild;
         let materials = MaterialTable::new(s.n_materials, &s.interactions)?;
         let mut carried_walls = Vec::new();
         let walls = s
@@ -210,7 +214,7 @@ impl World {
                 }
             })
             .collect();
-        World::from_parts(
+        let mut world = World::from_parts(
             s.config,
             materials,
             s.particles,
@@ -222,7 +226,10 @@ impl World {
             s.rng,
             s.contacts,
             carried_walls,
-        )
+        )?;
+        // A rebuild that was due when the checkpoint was written is still due.
+        world.needs_rebuild = s_needs_rebuild;
+        Ok(world)
     }
 
     /// SHA-256 (hex) of all particle state (id order: position, velocity, angular velocity,

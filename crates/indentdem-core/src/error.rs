@@ -83,12 +83,20 @@ impl Error {
     }
 }
 
+fn with_unit(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
 /// Check that `value` is finite and strictly positive.
 pub fn require_positive(name: &str, value: f64, unit: &str) -> Result<()> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(name, value, format!("must be a finite number > 0 {unit}")))
+        Err(Error::invalid(name, value, format!("must be a finite number > 0{}", with_unit(unit))))
     }
 }
 
@@ -97,7 +105,7 @@ pub fn require_non_negative(name: &str, value: f64, unit: &str) -> Result<()> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(name, value, format!("must be a finite number >= 0 {unit}")))
+        Err(Error::invalid(name, value, format!("must be a finite number >= 0{}", with_unit(unit))))
     }
 }
 

@@ -47,37 +47,50 @@ pub fn kick_drift(p: &mut Particles, x_ref: &[Vec3], dt: f64, g: Vec3, lo: Vec3,
             *v += half * (f[s] * inv_m[s] + g);
             *w += half * torque[s] * inv_i[s];
             *x += dt * *v;
-            let bad = if !(is_finite(*x) && is_finite(*v) && is_finite(*w)) {
-                Some((s as u32, Problem::NonFinite))
-            } else if x.cmplt(lo).any() || x.cmpgt(hi).any() {
-                Some((s as u32, Problem::LeftDomain))
-            } else {
+            // One comparison chain catches both: NaN fails every comparison.
+            let inside = x.cmpge(lo).all() && x.cmple(hi).all();
+            let bad = if inside && (v.element_sum() + w.element_sum()).is_finite() {
                 None
+            } else if !(is_finite(*x) && is_finite(*v) && is_finite(*w)) {
+                Some((s as u32, Problem::NonFinite))
+            } else {
+                Some((s as u32, Problem::LeftDomain))
             };
             (x.distance_squared(x_ref[s]), bad)
         })
         .reduce(|| (0.0, None), |a, b| (a.0.max(b.0), first(a.1, b.1)))
 }
 
-/// Second half kick with the new forces. Returns the first particle whose velocities are
-/// non-finite or that would move more than half its radius in one step.
-pub fn kick(p: &mut Particles, dt: f64, g: Vec3) -> Found {
+/// Second half kick of one particle with its new force `f` [N] and torque `t` [N·m];
+/// returns a problem if its velocities are non-finite or it would move more than half its
+/// radius in one step.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn kick_one(
+    v: &mut Vec3,
+    w: &mut Vec3,
+    f: Vec3,
+    t: Vec3,
+    inv_m: f64,
+    inv_i: f64,
+    radius: f64,
+    dt: f64,
+    g: Vec3,
+) -> Option<Problem> {
     let half = 0.5 * dt;
-    let (f, torque, inv_m, inv_i, radius) = (&p.f, &p.torque, &p.inv_mass, &p.inv_inertia, &p.radius);
-    p.v.par_iter_mut()
-        .zip(p.omega.par_iter_mut())
-        .enumerate()
-        .with_min_len(MIN_LEN)
-        .map(|(s, (v, w))| {
-            *v += half * (f[s] * inv_m[s] + g);
-            *w += half * torque[s] * inv_i[s];
-            if !(is_finite(*v) && is_finite(*w)) {
-                Some((s as u32, Problem::NonFinite))
-            } else if v.length() * dt > 0.5 * radius[s] {
-                Some((s as u32, Problem::Runaway))
-            } else {
-                None
-            }
-        })
-        .reduce(|| None, first)
+    *v += half * (f * inv_m + g);
+    *w += half * t * inv_i;
+    let speed2 = v.length_squared();
+    if speed2 * dt * dt <= 0.25 * radius * radius && w.element_sum().is_finite() {
+        None
+    } else if !(is_finite(*v) && is_finite(*w)) {
+        Some(Problem::NonFinite)
+    } else {
+        Some(Problem::Runaway)
+    }
+}
+
+/// Combine two findings, keeping the lowest slot (an exact, order-free reduction).
+pub fn first_found(a: Found, b: Found) -> Found {
+    first(a, b)
 }

@@ -90,6 +90,7 @@ pub struct World {
     /// `ParticleInit::allow_overlap`, e.g. an imported bed).
     allow_overlap: bool,
     grid: CellGrid,
+    wall_index: WallIndex,
     pool: Option<Arc<rayon::ThreadPool>>,
     /// Per-stage timers.
     pub counters: StageCounters,
@@ -128,6 +129,7 @@ impl World {
             needs_rebuild: true,
             allow_overlap: init.allow_overlap,
             grid: CellGrid::default(),
+            wall_index: WallIndex::default(),
             pool: None,
             counters: StageCounters::default(),
         };
@@ -170,6 +172,7 @@ impl World {
             needs_rebuild: false,
             allow_overlap: false,
             grid: CellGrid::default(),
+            wall_index: WallIndex::default(),
             pool: None,
             counters: StageCounters::default(),
         };
@@ -446,15 +449,13 @@ impl World {
         // 5. particle–wall contacts.
         self.compute_walls();
         self.counters.walls_ns += lap.lap();
-        // 6. gather.
-        self.gather();
-        self.counters.gather_ns += lap.lap();
-        // 7. second half kick, with the guard.
-        let bad = integrate::kick(&mut self.particles, dt, g);
+        // 6–7. gather and second half kick (one pass), with the guard; then wall loads.
+        let bad = self.gather_and_kick();
+        self.sum_wall_loads();
         self.time += dt;
         self.step += 1;
         self.counters.steps += 1;
-        self.counters.integrate_ns += lap.lap();
+        self.counters.gather_ns += lap.lap();
         self.check(bad)
     }
 
@@ -486,7 +487,7 @@ impl World {
             ),
             Problem::Runaway => (
                 format!(
-                    "moves {:.3e} m in one step, more than half its radius {:.3e} m (v = {:?})",
+                    "moves {:.3e} m in one step, more than half of its radius (r = {:.3e} m; v = {:?})",
                     p.v[s].length() * self.cfg.dt,
                     p.radius[s],
                     p.v[s]
@@ -540,6 +541,7 @@ impl World {
         }
         self.build_lists(carried, carried_walls);
         self.rebuilds += 1;
+        self.counters.rebuilds += 1;
         self.needs_rebuild = false;
     }
 
@@ -633,6 +635,7 @@ impl World {
                 })
                 .collect();
         }
+        self.wall_index = WallIndex::build(n, &self.walls);
     }
 
     fn check_no_overlap(&self) -> Result<()> {
@@ -720,36 +723,56 @@ impl World {
         }
     }
 
-    fn gather(&mut self) {
-        let pl = &self.pairs;
+    /// Each particle sums its own contacts in a fixed order (forward pairs, reverse pairs,
+    /// walls in wall order), then takes its second half kick.
+    fn gather_and_kick(&mut self) -> Found {
+        let (dt, g) = (self.cfg.dt, self.cfg.gravity);
+        let (pl, walls, wi) = (&self.pairs, &self.walls, &self.wall_index);
         let p = &mut self.particles;
-        p.f.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(i, (f, t))| {
-            let mut fs = Vec3::ZERO;
-            let mut ts = Vec3::ZERO;
-            for pr in &pl.pairs[pl.fwd_start[i] as usize..pl.fwd_start[i + 1] as usize] {
-                if pr.active {
-                    fs += pr.force_i;
-                    ts += pr.torque_i;
+        let (inv_m, inv_i, radius) = (&p.inv_mass, &p.inv_inertia, &p.radius);
+        p.f.par_iter_mut()
+            .zip(p.torque.par_iter_mut())
+            .zip(p.v.par_iter_mut())
+            .zip(p.omega.par_iter_mut())
+            .enumerate()
+            .with_min_len(512)
+            .map(|(i, (((f, t), v), w))| {
+                let mut fs = Vec3::ZERO;
+                let mut ts = Vec3::ZERO;
+                for pr in &pl.pairs[pl.fwd_start[i] as usize..pl.fwd_start[i + 1] as usize] {
+                    if pr.active {
+                        fs += pr.force_i;
+                        ts += pr.torque_i;
+                    }
                 }
-            }
-            for &k in &pl.rev_pair[pl.rev_start[i] as usize..pl.rev_start[i + 1] as usize] {
-                let pr = &pl.pairs[k as usize];
-                if pr.active {
-                    fs -= pr.force_i;
-                    ts += pr.torque_j;
+                for &k in &pl.rev_pair[pl.rev_start[i] as usize..pl.rev_start[i + 1] as usize] {
+                    let pr = &pl.pairs[k as usize];
+                    if pr.active {
+                        fs -= pr.force_i;
+                        ts += pr.torque_j;
+                    }
                 }
-            }
-            *f = fs;
-            *t = ts;
-        });
+                for &(wall, idx) in &wi.entries[wi.start[i] as usize..wi.start[i + 1] as usize] {
+                    let c = &walls[wall as usize].contacts[idx as usize];
+                    if c.active {
+                        fs += c.force;
+                        ts += c.torque;
+                    }
+                }
+                *f = fs;
+                *t = ts;
+                integrate::kick_one(v, w, fs, ts, inv_m[i], inv_i[i], radius[i], dt, g).map(|pb| (i as u32, pb))
+            })
+            .reduce(|| None, integrate::first_found)
+    }
+
+    /// Total force and torque on each wall, summed serially in candidate order.
+    fn sum_wall_loads(&mut self) {
         for w in &mut self.walls {
             let mut load = WallLoad::default();
             if w.enabled {
                 let reference = w.shape.reference_point();
                 for c in w.contacts.iter().filter(|c| c.active) {
-                    let s = c.slot as usize;
-                    p.f[s] += c.force;
-                    p.torque[s] += c.torque;
                     load.force -= c.force;
                     load.torque += (c.point - reference).cross(-c.force);
                     load.contacts += 1;
@@ -757,6 +780,37 @@ impl World {
             }
             w.load = load;
         }
+    }
+}
+
+/// For each particle slot, its wall contact candidates as `(wall, index)`, in wall order.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct WallIndex {
+    start: Vec<u32>,
+    entries: Vec<(u32, u32)>,
+}
+
+impl WallIndex {
+    fn build(n: usize, walls: &[Wall]) -> Self {
+        let mut start = vec![0u32; n + 1];
+        for w in walls {
+            for c in &w.contacts {
+                start[c.slot as usize + 1] += 1;
+            }
+        }
+        for s in 0..n {
+            start[s + 1] += start[s];
+        }
+        let mut fill = start.clone();
+        let mut entries = vec![(0u32, 0u32); start[n] as usize];
+        for (wall, w) in walls.iter().enumerate() {
+            for (idx, c) in w.contacts.iter().enumerate() {
+                let s = c.slot as usize;
+                entries[fill[s] as usize] = (wall as u32, idx as u32);
+                fill[s] += 1;
+            }
+        }
+        WallIndex { start, entries }
     }
 }
 

@@ -30,8 +30,7 @@ fn any_law() -> impl Strategy<Value = PashaNormal> {
     )
         .prop_map(|(log_ke, ratio, kcp, gamma, r1, r2)| {
             let k_e = 10f64.powf(log_ke);
-            validated_law(k_e, (ratio * k_e).min(k_e), kcp * k_e, gamma, r1, r2)
-                .expect("valid parameters")
+            validated_law(k_e, (ratio * k_e).min(k_e), kcp * k_e, gamma, r1, r2).expect("valid parameters")
         })
 }
 
@@ -40,13 +39,7 @@ fn sample_path(waypoints: &[f64], scale: f64, per_leg: usize) -> Vec<f64> {
     let mut d = vec![waypoints[0] * scale];
     for w in waypoints.windows(2) {
         let (a, b) = (w[0] * scale, w[1] * scale);
-        d.extend((1..=per_leg).map(|k| {
-            if k == per_leg {
-                b
-            } else {
-                a + (b - a) * k as f64 / per_leg as f64
-            }
-        }));
+        d.extend((1..=per_leg).map(|k| if k == per_leg { b } else { a + (b - a) * k as f64 / per_leg as f64 }));
     }
     d
 }
@@ -92,12 +85,7 @@ fn replay(law: &PashaNormal, path: &[f64]) -> Vec<Sample> {
                     (n.force, Some(n.branch))
                 }
             };
-            Sample {
-                before,
-                after: rec,
-                branch,
-                force,
-            }
+            Sample { before, after: rec, branch, force }
         })
         .collect()
 }
@@ -124,7 +112,7 @@ fn force_scale(law: &PashaNormal, path: &[f64]) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, failure_persistence: None, rng_seed: RngSeed::Fixed(4), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 400, failure_persistence: None, rng_seed: RngSeed::Fixed(20150101), ..ProptestConfig::default() })]
 
     #[test]
     fn force_is_finite_bounded_and_matches_the_record_rules(
@@ -304,10 +292,5 @@ fn touch_press_and_separate_never_creates_energy() {
             worst = (work + slack, d_max);
         }
     }
-    assert!(
-        worst.0 >= 0.0,
-        "a touch–press–separate cycle to δ_max = {:e} m returns {:e} J",
-        worst.1,
-        -worst.0
-    );
+    assert!(worst.0 >= 0.0, "a touch–press–separate cycle to δ_max = {:e} m returns {:e} J", worst.1, -worst.0);
 }

@@ -52,10 +52,7 @@ fn assert_printed(what: &str, actual: f64, printed: &str) {
 }
 
 fn assert_exact(what: &str, actual: f64, exact: f64) {
-    assert!(
-        (actual - exact).abs() <= 1e-12 * exact.abs(),
-        "{what} = {actual:e}, closed form {exact:e}"
-    );
+    assert!((actual - exact).abs() <= 1e-12 * exact.abs(), "{what} = {actual:e}, closed form {exact:e}");
 }
 
 /// `n` evenly spaced overlaps from `a` to `b`, both included.
@@ -73,29 +70,20 @@ fn path(legs: &[(f64, f64)], n: usize) -> Vec<f64> {
 }
 
 fn trapezoid(d: &[f64], f: &[f64]) -> f64 {
-    (1..d.len())
-        .map(|k| 0.5 * (f[k] + f[k - 1]) * (d[k] - d[k - 1]))
-        .sum()
+    (1..d.len()).map(|k| 0.5 * (f[k] + f[k - 1]) * (d[k] - d[k - 1])).sum()
 }
 
 /// Signed shoelace area of a closed polygon in the (δ, f) plane, clockwise positive.
 fn polygon_area(v: &[(f64, f64)]) -> f64 {
     let n = v.len();
-    -(0..n)
-        .map(|k| v[k].0 * v[(k + 1) % n].1 - v[(k + 1) % n].0 * v[k].1)
-        .sum::<f64>()
-        / 2.0
+    -(0..n).map(|k| v[k].0 * v[(k + 1) % n].1 - v[(k + 1) % n].0 * v[k].1).sum::<f64>() / 2.0
 }
 
 #[test]
 fn pull_off_force_of_two_one_millimetre_spheres() {
     assert_exact("f_ce", jkr_pull_off(0.25e-3, 2.0), exact::F_CE);
     assert_printed("f_ce", jkr_pull_off(0.25e-3, 2.0), "2.356e-3");
-    assert_eq!(
-        law().f_ce,
-        jkr_pull_off(0.25e-3, 2.0),
-        "validated_law uses R* = (1/R1 + 1/R2)^-1"
-    );
+    assert_eq!(law().f_ce, jkr_pull_off(0.25e-3, 2.0), "validated_law uses R* = (1/R1 + 1/R2)^-1");
     assert_eq!((law().k_e, law().k_p, law().k_cp), (1.0e6, 1.0e5, 1.0e4));
 }
 
@@ -114,10 +102,7 @@ fn case2_loading_to_one_micron_follows_the_plastic_line() {
     let f = l.trace(&d);
     for (&di, &fi) in d.iter().zip(&f) {
         let line = 1.0e5 * di + exact::SNAP_IN;
-        assert!(
-            (fi - line).abs() <= 1e-12 * exact::F_MAX,
-            "loading at δ = {di:e}: f = {fi:e}, k_p line {line:e}"
-        );
+        assert!((fi - line).abs() <= 1e-12 * exact::F_MAX, "loading at δ = {di:e}: f = {fi:e}, k_p line {line:e}");
     }
     assert_exact("f_max", f[1000], exact::F_MAX);
     assert_printed("f_max", f[1000], "97.906e-3");
@@ -145,20 +130,13 @@ fn case3_unloading_lines_from_one_micron() {
         let mut delta_max = UM;
         law.force(delta, &mut delta_max)
     };
-    assert!(
-        at(l.delta_p).force.abs() <= 1e-12 * exact::F_MAX,
-        "zero force at δ_p"
-    );
+    assert!(at(l.delta_p).force.abs() <= 1e-12 * exact::F_MAX, "zero force at δ_p");
     assert_eq!(at(0.95 * UM).branch, Branch::Elastic);
     assert_exact("f(δ_cp)", at(l.delta_cp).force, -exact::F_CP);
     assert_eq!(at(l.delta_cp).branch, Branch::Elastic);
     assert_eq!(at(0.5 * (l.delta_cp + l.delta_fp)).branch, Branch::Adhesive);
     let detach = at(l.delta_fp);
-    assert_eq!(
-        detach.branch,
-        Branch::Adhesive,
-        "δ_fp itself is still attached"
-    );
+    assert_eq!(detach.branch, Branch::Adhesive, "δ_fp itself is still attached");
     assert_exact("f(δ_fp)", detach.force, exact::F_DETACH);
     assert_exact("f(δ_fp) / f_cp", detach.force / l.f_cp, -5.0 / 9.0);
     assert_printed("f(δ_fp)", detach.force, "-6.3206e-3");
@@ -169,15 +147,7 @@ fn case3_unloading_lines_from_one_micron() {
         "detached, record kept (δ > 0)"
     );
 
-    let d = [
-        0.0,
-        0.5 * UM,
-        UM,
-        l.delta_p,
-        l.delta_cp,
-        l.delta_fp,
-        l.delta_fp - 1e-15,
-    ];
+    let d = [0.0, 0.5 * UM, UM, l.delta_p, l.delta_cp, l.delta_fp, l.delta_fp - 1e-15];
     let f = law.trace(&d);
     assert_exact("trace f_max", f[2], exact::F_MAX);
     assert!(f[3].abs() <= 1e-12 * exact::F_MAX);
@@ -198,29 +168,18 @@ fn case4_reloading_retraces_and_joins_the_plastic_line_above_delta_max() {
     let f = law.trace(&d);
     let (f_down, f_up) = (&f[1000..6001], &f[6000..]);
     for k in 0..=5000 {
-        assert_eq!(
-            f_up[5000 - k],
-            f_down[k],
-            "reloading at δ = {:e} does not retrace the unloading line",
-            down[k]
-        );
+        assert_eq!(f_up[5000 - k], f_down[k], "reloading at δ = {:e} does not retrace the unloading line", down[k]);
     }
     // Partial unload to a point of the adhesive branch and back.
     let mid = 0.5 * (l.delta_cp + l.delta_fp);
     let f2 = law.trace(&[0.0, UM, 0.95 * UM, mid, 0.95 * UM, UM]);
-    assert_eq!(
-        f2[4], f2[2],
-        "elastic line retraced after a dip into the adhesive branch"
-    );
+    assert_eq!(f2[4], f2[2], "elastic line retraced after a dip into the adhesive branch");
     assert_exact("back at δ_max", f2[5], exact::F_MAX);
     // Above δ_max the contact follows the k_p line again and δ_max grows.
     let f3 = law.trace(&[0.0, UM, 0.9 * UM, 1.2 * UM, 1.1 * UM]);
     assert!((f3[3] - (1.0e5 * 1.2 * UM + exact::SNAP_IN)).abs() <= 1e-12 * f3[3]);
     let l12 = law.lines(1.2 * UM);
-    assert!(
-        (f3[4] - 1.0e6 * (1.1 * UM - l12.delta_p)).abs() <= 1e-12 * f3[3],
-        "unloading from the new δ_max"
-    );
+    assert!((f3[4] - 1.0e6 * (1.1 * UM - l12.delta_p)).abs() <= 1e-12 * f3[3], "unloading from the new δ_max");
 }
 
 #[test]
@@ -243,38 +202,20 @@ fn case5_work_of_one_cycle_equals_the_area_between_the_branches() {
         (l.delta_fp, -5.0 / 9.0 * l.f_cp),
         (l.delta_fp, 0.0),
     ];
-    assert_exact(
-        "polygon area",
-        polygon_area(&loop_vertices),
-        exact::CYCLE_WORK,
-    );
+    assert_exact("polygon area", polygon_area(&loop_vertices), exact::CYCLE_WORK);
     // Trapezoid integral of the traced force over a finely sampled path (1e-12 m steps).
     let d = path(&[(-10.0 * NM, 0.0), (0.0, m), (m, -10.0 * NM)], 1_000_000);
     let w = trapezoid(&d, &law.trace(&d));
-    assert!(
-        (w - formula).abs() <= 1e-6 * formula,
-        "traced work {w:e} J vs closed form {formula:e} J"
-    );
+    assert!((w - formula).abs() <= 1e-6 * formula, "traced work {w:e} J vs closed form {formula:e} J");
 
     // The never-loaded contact (case 6): touch, pull apart until it detaches at a gap.
     let l0 = law.lines(0.0);
-    let neck = [
-        (0.0, 0.0),
-        (0.0, -a),
-        (l0.delta_cp, -l0.f_cp),
-        (l0.delta_fp, -5.0 / 9.0 * l0.f_cp),
-        (l0.delta_fp, 0.0),
-    ];
+    let neck =
+        [(0.0, 0.0), (0.0, -a), (l0.delta_cp, -l0.f_cp), (l0.delta_fp, -5.0 / 9.0 * l0.f_cp), (l0.delta_fp, 0.0)];
     let area0 = polygon_area(&neck);
-    let d0 = path(
-        &[(-3.0 * NM, 0.0), (0.0, -3.0 * NM), (-3.0 * NM, 0.0)],
-        1_000_000,
-    );
+    let d0 = path(&[(-3.0 * NM, 0.0), (0.0, -3.0 * NM), (-3.0 * NM, 0.0)], 1_000_000);
     let w0 = trapezoid(&d0, &law.trace(&d0));
-    assert!(
-        area0 > 0.0 && (w0 - area0).abs() <= 1e-5 * area0,
-        "neck work {w0:e} J vs polygon area {area0:e} J"
-    );
+    assert!(area0 > 0.0 && (w0 - area0).abs() <= 1e-5 * area0, "neck work {w0:e} J vs polygon area {area0:e} J");
 }
 
 #[test]
@@ -291,22 +232,12 @@ fn case6_never_loaded_contact_detaches_at_a_gap() {
     assert_printed("δ_fp", l.delta_fp, "-1.339249e-9");
 
     // Touch, then separate: the force reaches −f_cp at δ_cp and detaches at −(5/9)·f_cp.
-    let d = [
-        -1.0 * NM,
-        0.0,
-        l.delta_cp,
-        0.5 * (l.delta_cp + l.delta_fp),
-        l.delta_fp,
-        l.delta_fp - 1e-18,
-    ];
+    let d = [-1.0 * NM, 0.0, l.delta_cp, 0.5 * (l.delta_cp + l.delta_fp), l.delta_fp, l.delta_fp - 1e-18];
     let f = law.trace(&d);
     assert_eq!(f[0], 0.0);
     assert_exact("snap-in", f[1], exact::SNAP_IN);
     assert_exact("f(δ_cp)", f[2], -exact::F_CP0);
-    assert!(
-        f[3] > -exact::F_CP0 && f[3] < -5.0 / 9.0 * exact::F_CP0,
-        "adhesive branch between −f_cp and −5/9 f_cp"
-    );
+    assert!(f[3] > -exact::F_CP0 && f[3] < -5.0 / 9.0 * exact::F_CP0, "adhesive branch between −f_cp and −5/9 f_cp");
     assert_exact("f(δ_fp)", f[4], -5.0 / 9.0 * exact::F_CP0);
     assert_eq!(f[5], 0.0, "detached below δ_fp");
     let fine = law.trace(&ramp(0.0, -2.0 * NM, 200_000));
@@ -322,15 +253,7 @@ fn case7_force_is_continuous_except_at_snap_in_and_detachment() {
     let law = law();
     let l = law.lines(UM);
     let h = 1e-12;
-    let d = path(
-        &[
-            (-5.0 * NM, UM),
-            (UM, -5.0 * NM),
-            (-5.0 * NM, 0.3 * UM),
-            (0.3 * UM, -5.0 * NM),
-        ],
-        1_000_000,
-    );
+    let d = path(&[(-5.0 * NM, UM), (UM, -5.0 * NM), (-5.0 * NM, 0.3 * UM), (0.3 * UM, -5.0 * NM)], 1_000_000);
     let f = law.trace(&d);
     let mut jumps = Vec::new();
     for k in 1..d.len() {
@@ -347,18 +270,10 @@ fn case7_force_is_continuous_except_at_snap_in_and_detachment() {
         (0.0, exact::SNAP_IN),
         (l2.delta_fp, 5.0 / 9.0 * l2.f_cp),
     ];
-    assert_eq!(
-        jumps.len(),
-        expected.len(),
-        "jumps found (first 8): {:?}",
-        &jumps[..jumps.len().min(8)]
-    );
+    assert_eq!(jumps.len(), expected.len(), "jumps found (first 8): {:?}", &jumps[..jumps.len().min(8)]);
     for (j, (x, size)) in jumps.iter().zip(expected) {
         assert!(at(j, x), "jump {j:?} is not at δ = {x:e}");
-        assert!(
-            (j.2 - size).abs() <= 1.0e6 * h,
-            "jump {j:?}: expected size {size:e} (plus at most k_e·h)"
-        );
+        assert!((j.2 - size).abs() <= 1.0e6 * h, "jump {j:?}: expected size {size:e} (plus at most k_e·h)");
     }
 }
 
@@ -370,34 +285,14 @@ fn record_is_deleted_below_zero_gap_and_a_new_contact_snaps_in_on_re_touch() {
     for delta in [0.5 * UM, 1e-15, 0.0] {
         let mut delta_max = UM;
         let n = law.force(delta, &mut delta_max);
-        assert_eq!(
-            (n.force, n.branch, n.delete),
-            (0.0, Branch::Detached, false),
-            "δ = {delta:e}"
-        );
+        assert_eq!((n.force, n.branch, n.delete), (0.0, Branch::Detached, false), "δ = {delta:e}");
     }
     let mut delta_max = UM;
-    assert!(
-        law.force(-1e-15, &mut delta_max).delete,
-        "the record is deleted at a gap when δ_fp > 0"
-    );
+    assert!(law.force(-1e-15, &mut delta_max).delete, "the record is deleted at a gap when δ_fp > 0");
 
-    let d = [
-        0.0,
-        UM,
-        l.delta_fp - NM,
-        0.0,
-        -1.0 * NM,
-        -0.5 * NM,
-        0.0,
-        0.5 * UM,
-    ];
+    let d = [0.0, UM, l.delta_fp - NM, 0.0, -1.0 * NM, -0.5 * NM, 0.0, 0.5 * UM];
     let f = law.trace(&d);
-    assert_eq!(
-        (f[2], f[3], f[4], f[5]),
-        (0.0, 0.0, 0.0, 0.0),
-        "no force after detachment"
-    );
+    assert_eq!((f[2], f[3], f[4], f[5]), (0.0, 0.0, 0.0, 0.0), "no force after detachment");
     assert_exact("re-touch snaps in", f[6], exact::SNAP_IN);
     let fresh = 1.0e5 * 0.5 * UM + exact::SNAP_IN;
     assert!(

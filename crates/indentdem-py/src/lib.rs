@@ -373,6 +373,7 @@ fn pasha_lines<'py>(
     delta_max: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let law = contact::pasha2014::validated_law(k_e, k_p, k_cp, surface_energy, radius_1, radius_2).map_err(py_err)?;
+    indentdem_core::error::require_non_negative("delta_max", delta_max, "m").map_err(py_err)?;
     let l = law.lines(delta_max);
     let d = PyDict::new(py);
     d.set_item("f_ce", law.f_ce)?;

@@ -1,0 +1,174 @@
+//! A checkpoint holds the complete state: running N steps, saving, loading the file and
+//! running M more steps gives a `state_digest()` bitwise identical to an uninterrupted
+//! run of N + M steps (for several N, so the save falls at different points between
+//! neighbour-list rebuilds), also when a wall was just moved by `translate_wall` before
+//! the save (as when the indenter is placed and the bed saved). Saving leaves no
+//! temporary file behind. A corrupt, truncated, empty or missing file, a file of another
+//! format version and a file of another format give `Error::Checkpoint` naming the file,
+//! never a panic, and no single flipped byte makes loading panic. A failure means some
+//! state (history, reference positions, wall travel, a pending rebuild, the random
+//! generator) is not saved or not restored, or that bad input is not checked.
+
+mod common;
+
+use indentdem_core::world::World;
+use indentdem_core::{Error, Vec3};
+use std::path::Path;
+
+const N_PARTICLES: usize = 400;
+const SEED: u64 = 3;
+const TOTAL: u64 = 300;
+
+fn uninterrupted(steps: u64) -> World {
+    let mut w = common::column(N_PARTICLES, SEED);
+    w.run(steps).unwrap();
+    w
+}
+
+fn save_and_load(world: &World, name: &str) -> World {
+    let path = common::temp_path(name);
+    world.save_checkpoint(&path).unwrap();
+    let mut tmp = path.clone().into_os_string();
+    tmp.push(".tmp");
+    assert!(!Path::new(&tmp).exists(), "save_checkpoint left {tmp:?} behind");
+    let loaded = World::load_checkpoint(&path);
+    std::fs::remove_file(&path).unwrap();
+    loaded.unwrap()
+}
+
+fn assert_checkpoint_error(result: indentdem_core::Result<World>, path: &Path, what: &str) -> String {
+    match result {
+        Err(Error::Checkpoint { path: p, reason }) => {
+            assert_eq!(p, path.display().to_string(), "{what}: the error names the file");
+            reason
+        }
+        Err(other) => panic!("{what}: expected Error::Checkpoint, got {other:?}"),
+        Ok(_) => panic!("{what}: loaded without an error"),
+    }
+}
+
+fn load_bytes(bytes: &[u8], name: &str) -> (indentdem_core::Result<World>, std::path::PathBuf) {
+    let path = common::temp_path(name);
+    std::fs::write(&path, bytes).unwrap();
+    let r = World::load_checkpoint(&path);
+    std::fs::remove_file(&path).unwrap();
+    (r, path)
+}
+
+#[test]
+fn resumed_run_is_bitwise_the_uninterrupted_run() {
+    let reference = uninterrupted(TOTAL);
+    for n in [1, 37, 150, 299] {
+        let mut first = common::column(N_PARTICLES, SEED);
+        first.run(n).unwrap();
+        let digest_at_save = first.state_digest();
+        let mut resumed = save_and_load(&first, "resume.ckpt");
+        assert_eq!(resumed.state_digest(), digest_at_save, "loading changes the state (N = {n})");
+        assert_eq!((resumed.step_count(), resumed.time()), (first.step_count(), first.time()));
+        resumed.run(TOTAL - n).unwrap();
+        first.run(TOTAL - n).unwrap();
+        assert_eq!(first.state_digest(), reference.state_digest(), "saving perturbs the run (N = {n})");
+        assert_eq!(
+            resumed.state_digest(),
+            reference.state_digest(),
+            "resumed after N = {n} differs from the uninterrupted run"
+        );
+    }
+    assert!(reference.contact_count() > 50, "the run must carry contact histories");
+}
+
+#[test]
+fn random_generator_state_is_restored() {
+    use rand_chacha::rand_core::Rng;
+    let mut world = uninterrupted(20);
+    let _ = world.rng().next_u64();
+    let mut loaded = save_and_load(&world, "rng.ckpt");
+    let draws: Vec<u64> = (0..4).map(|_| world.rng().next_u64()).collect();
+    let again: Vec<u64> = (0..4).map(|_| loaded.rng().next_u64()).collect();
+    assert_eq!(draws, again);
+}
+
+#[test]
+fn resumed_run_is_bitwise_the_uninterrupted_run_after_a_wall_move() {
+    // Lift the indenter 100 µm, run (the lists are rebuilt with it up there), put it back
+    // (as when the indenter is placed just above the bed), then save at once.
+    let prepare = |w: &mut World| {
+        w.translate_wall(common::INDENTER, Vec3::new(0.0, 0.0, 100e-6)).unwrap();
+        w.run(100).unwrap();
+        w.translate_wall(common::INDENTER, Vec3::new(0.0, 0.0, -100e-6)).unwrap();
+    };
+    let mut reference = common::column(N_PARTICLES, SEED);
+    prepare(&mut reference);
+    reference.run(200).unwrap();
+
+    let mut first = common::column(N_PARTICLES, SEED);
+    prepare(&mut first);
+    let mut resumed = save_and_load(&first, "wall-move.ckpt");
+    resumed.run(200).unwrap();
+    let touching = |w: &World| w.wall(common::INDENTER).unwrap().load.contacts;
+    assert!(touching(&reference) > 0, "the indenter must reach the bed in this test");
+    assert_eq!(
+        resumed.state_digest(),
+        reference.state_digest(),
+        "resumed run differs after a wall move just before the save (indenter contacts {} vs {}, rebuilds {} vs {})",
+        touching(&resumed),
+        touching(&reference),
+        resumed.rebuild_count(),
+        reference.rebuild_count()
+    );
+}
+
+#[test]
+fn truncated_corrupt_empty_or_missing_files_give_checkpoint_errors() {
+    let bytes = uninterrupted(10).to_checkpoint_bytes();
+    for len in [0, 1, 7, 100, bytes.len() / 2, bytes.len() - 1] {
+        let (r, path) = load_bytes(&bytes[..len], "truncated.ckpt");
+        assert_checkpoint_error(r, &path, &format!("file truncated to {len} of {} bytes", bytes.len()));
+    }
+    let garbage: Vec<u8> = (0..5000u32).map(|k| (k.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+    let (r, path) = load_bytes(&garbage, "garbage.ckpt");
+    assert_checkpoint_error(r, &path, "random bytes");
+    let (r, path) = load_bytes(b"{\"format\": \"indentdem-checkpoint\", \"version\": 1}", "json.ckpt");
+    assert_checkpoint_error(r, &path, "a JSON file");
+    let missing = common::temp_path("does-not-exist.ckpt");
+    assert_checkpoint_error(World::load_checkpoint(&missing), &missing, "a missing file");
+}
+
+/// Replace the first occurrence of `what` in `bytes` by `with` (same length).
+fn patched(bytes: &[u8], what: &[u8], with: &[u8]) -> Vec<u8> {
+    let at = bytes.windows(what.len()).position(|w| w == what).expect("pattern present");
+    let mut out = bytes.to_vec();
+    out[at..at + with.len()].copy_from_slice(with);
+    out
+}
+
+#[test]
+fn other_version_or_format_gives_a_checkpoint_error() {
+    let bytes = uninterrupted(10).to_checkpoint_bytes();
+    // MessagePack with field names: the key "version" (fixstr of 7) then the value 1 (fixint).
+    let v2 = patched(&bytes, b"\xa7version\x01", b"\xa7version\x02");
+    let (r, path) = load_bytes(&v2, "v2.ckpt");
+    let reason = assert_checkpoint_error(r, &path, "format version 2");
+    assert!(reason.contains("version 2"), "the reason names the version: {reason}");
+    let other = patched(&bytes, b"indentdem-checkpoint", b"indentdem-checkpoinX");
+    let (r, path) = load_bytes(&other, "format.ckpt");
+    assert_checkpoint_error(r, &path, "another format name");
+}
+
+#[test]
+fn no_single_flipped_byte_makes_loading_panic() {
+    let bytes = uninterrupted(10).to_checkpoint_bytes();
+    let (mut ok, mut err) = (0, 0);
+    for k in 0..400 {
+        let at = k * (bytes.len() - 1) / 399;
+        let mut b = bytes.clone();
+        b[at] ^= 0xff;
+        let r = std::panic::catch_unwind(|| World::from_checkpoint_bytes(&b).map(|w| w.particles().len()));
+        match r {
+            Ok(Ok(_)) => ok += 1,
+            Ok(Err(_)) => err += 1,
+            Err(_) => panic!("loading panicked with byte {at} of {} flipped", bytes.len()),
+        }
+    }
+    println!("{ok} flipped files loaded, {err} refused");
+}
