@@ -9,7 +9,7 @@ pub struct StageCounters {
     pub steps: u64,
     /// Neighbour-list rebuilds (grid, pair list, wall candidates, spatial sort).
     pub rebuilds: u64,
-    /// Half kicks and drift.
+    /// First half kick and drift.
     pub integrate_ns: u64,
     /// Neighbour-list rebuilds.
     pub neighbor_ns: u64,
@@ -17,7 +17,7 @@ pub struct StageCounters {
     pub pairs_ns: u64,
     /// Particle–wall contact forces and wall loads.
     pub walls_ns: u64,
-    /// Summing contact forces per particle.
+    /// Summing contact forces per particle, the second half kick and the wall loads.
     pub gather_ns: u64,
 }
 

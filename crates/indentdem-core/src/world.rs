@@ -10,9 +10,10 @@
 //! 4. particle–particle contact forces, one pass over the pair list (in parallel),
 //!    outputs stored next to each pair;
 //! 5. particle–wall contact forces, one pass per wall over its candidates;
-//! 6. gather: every particle sums its own contacts in a fixed order (forward pairs,
-//!    reverse pairs, then walls in wall order), and wall loads are summed in slot order;
-//! 7. second half kick, with the guard (non-finite or runaway velocities).
+//! 6. gather and second half kick, in one pass: every particle sums its own contacts in a
+//!    fixed order (forward pairs, reverse pairs, then walls in wall order) and kicks, with
+//!    the guard (non-finite or runaway velocities);
+//! 7. wall loads, summed serially in candidate order.
 //!
 //! Every reduction has a fixed order, so results are bitwise identical for any number
 //! of threads.
