@@ -24,6 +24,7 @@ use crate::error::{require_finite_vec, require_positive, Error, Result};
 use crate::integrate::{self, Found, Problem};
 use crate::materials::{MaterialTable, WallMaterial};
 use crate::math::Vec3;
+use crate::neighbor::pairs::PairOut;
 use crate::neighbor::{CellGrid, Pair, PairList};
 use crate::particles::{ParticleInit, Particles};
 use crate::timestep;
@@ -360,11 +361,13 @@ impl World {
     /// Move a wall by `dx` [m] at once (e.g. to place the indenter).
     pub fn translate_wall(&mut self, id: WallId, dx: Vec3) -> Result<()> {
         require_finite_vec("wall displacement", dx)?;
-        let enabled = self.wall(id)?.enabled;
-        self.wall_mut(id)?.shape.translate(dx);
-        if enabled {
-            self.check_wall_clear(id)?;
+        let wall = self.wall(id)?;
+        let mut moved = wall.shape;
+        moved.translate(dx);
+        if wall.enabled {
+            self.check_clear(&wall.name, &moved)?; // refuse before changing anything
         }
+        self.wall_mut(id)?.shape = moved;
         self.needs_rebuild = true;
         Ok(())
     }
@@ -386,17 +389,22 @@ impl World {
     }
 
     fn check_wall_clear(&self, id: WallId) -> Result<()> {
+        let w = &self.walls[id];
+        self.check_clear(&w.name, &w.shape)
+    }
+
+    /// Error if a particle penetrates a wall of shape `shape` (unless overlaps are allowed).
+    fn check_clear(&self, name: &str, shape: &WallShape) -> Result<()> {
         if self.allow_overlap {
             return Ok(());
         }
-        let w = &self.walls[id];
         let p = &self.particles;
         for s in 0..p.len() {
-            let (d, _) = w.shape.distance(p.x[s]);
+            let (d, _) = shape.distance(p.x[s]);
             if p.radius[s] - d > 0.0 {
                 return Err(Error::ParticleInsideWall {
                     tag: p.tag[s],
-                    wall: w.name.clone(),
+                    wall: name.to_string(),
                     overlap: p.radius[s] - d,
                 });
             }
@@ -665,13 +673,13 @@ impl World {
         let p = &self.particles;
         let mats = &self.materials;
         let dt = self.cfg.dt;
-        self.pairs.pairs.par_iter_mut().with_min_len(512).for_each(|pr| {
+        self.pairs.evaluate_all(|pr| {
             let (i, j) = (pr.i as usize, pr.j as usize);
             let (ri, rj) = (p.radius[i], p.radius[j]);
             if !pr.active {
                 let sum = ri + rj;
                 if p.x[i].distance_squared(p.x[j]) > sum * sum {
-                    return;
+                    return None;
                 }
                 // First touch (δ ≥ 0): a new record with δ_max = 0.
                 pr.active = true;
@@ -683,11 +691,12 @@ impl World {
             if !out.alive {
                 pr.active = false;
                 pr.hist = ContactHistory::default();
-                return;
+                return None;
             }
-            pr.force_i = out.force;
-            pr.torque_i = k.branch_i.cross(out.tangential) - out.roll_axis * (out.roll * ri);
-            pr.torque_j = k.branch_j.cross(-out.tangential) + out.roll_axis * (out.roll * rj);
+            let on_i = PairOut { f: out.force, t: k.branch_i.cross(out.tangential) - out.roll_axis * (out.roll * ri) };
+            let on_j =
+                PairOut { f: -out.force, t: k.branch_j.cross(-out.tangential) + out.roll_axis * (out.roll * rj) };
+            Some((on_i, on_j))
         });
     }
 
@@ -738,21 +747,7 @@ impl World {
             .enumerate()
             .with_min_len(512)
             .map(|(i, (((f, t), v), w))| {
-                let mut fs = Vec3::ZERO;
-                let mut ts = Vec3::ZERO;
-                for pr in &pl.pairs[pl.fwd_start[i] as usize..pl.fwd_start[i + 1] as usize] {
-                    if pr.active {
-                        fs += pr.force_i;
-                        ts += pr.torque_i;
-                    }
-                }
-                for &k in &pl.rev_pair[pl.rev_start[i] as usize..pl.rev_start[i + 1] as usize] {
-                    let pr = &pl.pairs[k as usize];
-                    if pr.active {
-                        fs -= pr.force_i;
-                        ts += pr.torque_j;
-                    }
-                }
+                let (mut fs, mut ts) = pl.sum_on(i);
                 for &(wall, idx) in &wi.entries[wi.start[i] as usize..wi.start[i + 1] as usize] {
                     let c = &walls[wall as usize].contacts[idx as usize];
                     if c.active {

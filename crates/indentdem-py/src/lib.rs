@@ -250,13 +250,16 @@ impl PyWorld {
     /// Particle–particle contact records: ids, δ_max, spring (seen from `id_i`), force on `id_i`.
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let p = self.inner.particles();
-        let active: Vec<_> = self.inner.pair_list().pairs.iter().filter(|c| c.active).collect();
+        let pl = self.inner.pair_list();
+        let active: Vec<_> = (0..pl.pairs.len()).filter(|&k| pl.pairs[k].active).collect();
+        let force: Vec<Vec3> = active.iter().map(|&k| pl.force_on_i(k)).collect();
+        let active: Vec<_> = active.iter().map(|&k| &pl.pairs[k]).collect();
         let d = PyDict::new(py);
         d.set_item("id_i", PyArray1::from_vec(py, active.iter().map(|c| p.tag[c.i as usize]).collect()))?;
         d.set_item("id_j", PyArray1::from_vec(py, active.iter().map(|c| p.tag[c.j as usize]).collect()))?;
         d.set_item("delta_max", PyArray1::from_vec(py, active.iter().map(|c| c.hist.delta_max).collect()))?;
         d.set_item("spring", to_array3(py, &active.iter().map(|c| c.hist.spring).collect::<Vec<_>>()))?;
-        d.set_item("force_i", to_array3(py, &active.iter().map(|c| c.force_i).collect::<Vec<_>>()))?;
+        d.set_item("force_i", to_array3(py, &force))?;
         Ok(d)
     }
 

@@ -38,7 +38,7 @@ pub fn particle_pair(
 ) -> ContactKinematics {
     let d = xi - xj;
     let dist = d.length();
-    let normal = if dist > 0.0 { d / dist } else { Vec3::Z };
+    let normal = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::Z };
     let overlap = ri + rj - dist;
     let branch_i = -normal * (ri - 0.5 * overlap);
     let branch_j = normal * (rj - 0.5 * overlap);

@@ -69,10 +69,11 @@ impl PashaNormal {
     #[inline]
     pub fn lines(&self, delta_max: f64) -> PashaLines {
         let f_max = self.k_p * delta_max - (8.0 / 9.0) * self.f_ce; // plastic line at δ_max
-        let delta_p = delta_max - f_max / self.k_e; // α_p
+        let inv_k_e = 1.0 / self.k_e;
+        let delta_p = delta_max - f_max * inv_k_e; // α_p
         let f_cp = self.f_ce + self.k_cp * delta_p; // paper Eq 6, with δ_p as α_p (choice)
-        let delta_cp = delta_p - f_cp / self.k_e; // α_cp
-        let delta_fp = delta_cp - (4.0 / 9.0) * f_cp / self.k_e; // α_fp: force −(5/9)·f_cp
+        let delta_cp = delta_p - f_cp * inv_k_e; // α_cp
+        let delta_fp = delta_cp - (4.0 / 9.0) * f_cp * inv_k_e; // α_fp: force −(5/9)·f_cp
         PashaLines { f_max, delta_p, f_cp, delta_cp, delta_fp }
     }
 

@@ -1,9 +1,16 @@
 //! Half pair list (i < j by storage slot) in CSR order, with each pair's contact
-//! history and last outputs stored next to it, and a reverse index so that every
-//! particle can sum its own contacts in a fixed order (no atomics, any thread count).
+//! history stored next to it, and per-side output arrays laid out so that every particle
+//! sums its own contacts from two contiguous runs, in a fixed order (no atomics, the
+//! same bits for any thread count).
+//!
+//! Outputs: `fwd_out[k]` is what pair k exerts on its first particle i (pair order, so
+//! i's pairs are contiguous); `rev_out[rev_pos[k]]` is what it exerts on j, stored in
+//! j's run of the reverse index. Pairs without a contact record hold zero outputs, so
+//! the gather needs no test (adding +0.0 never changes a sum that starts at +0.0).
 
 use crate::contact::{ContactHistory, PairConst};
 use crate::math::Vec3;
+use rayon::prelude::*;
 
 /// One neighbour pair of the list.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -18,26 +25,41 @@ pub struct Pair {
     pub hist: ContactHistory,
     /// Constants of the pair (pull-off force, dashpots, rolling lever).
     pub konst: PairConst,
-    /// Force on i [N] (valid while active; j gets the opposite).
-    pub force_i: Vec3,
-    /// Torque on i [N·m].
-    pub torque_i: Vec3,
-    /// Torque on j [N·m].
-    pub torque_j: Vec3,
 }
 
-/// The pair list with its forward (by i) and reverse (by j) indexes.
+/// Force [N] and torque [N·m] a contact exerts on one of its particles in the last step
+/// (zero without a contact record).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairOut {
+    /// Force [N].
+    pub f: Vec3,
+    /// Torque [N·m].
+    pub t: Vec3,
+}
+
+/// The pair list with its forward (by i) and reverse (by j) indexes and outputs.
 #[derive(Clone, Debug, Default)]
 pub struct PairList {
     /// Pairs sorted by (i, j).
     pub pairs: Vec<Pair>,
     /// `fwd_start[i]..fwd_start[i+1]`: pairs whose first particle is i.
     pub fwd_start: Vec<u32>,
-    /// `rev_start[j]..rev_start[j+1]` indexes `rev_pair`: pairs whose second particle is j.
+    /// `rev_start[j]..rev_start[j+1]`: positions in `rev_out` of the pairs whose second
+    /// particle is j, ascending by pair index.
     pub rev_start: Vec<u32>,
-    /// Pair indices grouped by j, ascending within each group.
-    pub rev_pair: Vec<u32>,
+    /// Position of pair k in `rev_out` (a permutation of 0..pairs.len()).
+    pub rev_pos: Vec<u32>,
+    /// Output on the first particle, by pair index.
+    pub fwd_out: Vec<PairOut>,
+    /// Output on the second particle, by reverse position.
+    pub rev_out: Vec<PairOut>,
 }
+
+/// Scattered writes into `rev_out` from the parallel pair loop. Each pair writes only its
+/// own position `rev_pos[k]`, and `rev_pos` is a permutation, so no two writes alias.
+struct RevWriter(*mut PairOut);
+// SAFETY: see the type's documentation: every index is written by exactly one pair.
+unsafe impl Sync for RevWriter {}
 
 impl PairList {
     /// Build from per-particle pair lists (entry i holds the pairs with first particle i,
@@ -60,16 +82,58 @@ impl PairList {
             rev_start[j + 1] += rev_start[j];
         }
         let mut fill = rev_start.clone();
-        let mut rev_pair = vec![0u32; pairs.len()];
+        let mut rev_pos = vec![0u32; pairs.len()];
         for (k, p) in pairs.iter().enumerate() {
-            rev_pair[fill[p.j as usize] as usize] = k as u32;
+            rev_pos[k] = fill[p.j as usize];
             fill[p.j as usize] += 1;
         }
-        PairList { pairs, fwd_start, rev_start, rev_pair }
+        let (fwd_out, rev_out) = (vec![PairOut::default(); total], vec![PairOut::default(); total]);
+        PairList { pairs, fwd_start, rev_start, rev_pos, fwd_out, rev_out }
     }
 
     /// Number of pairs with a contact record.
     pub fn active_count(&self) -> usize {
         self.pairs.iter().filter(|p| p.active).count()
+    }
+
+    /// Run `eval` on every pair in parallel; it returns the outputs on i and on j, or
+    /// `None` when the pair has no contact record (its outputs are then zero).
+    pub fn evaluate_all<F>(&mut self, eval: F)
+    where
+        F: Fn(&mut Pair) -> Option<(PairOut, PairOut)> + Sync,
+    {
+        let rev = RevWriter(self.rev_out.as_mut_ptr());
+        let rev = &rev;
+        let rev_pos = &self.rev_pos;
+        self.pairs.par_iter_mut().zip(self.fwd_out.par_iter_mut()).enumerate().with_min_len(512).for_each(
+            |(k, (pair, fwd))| {
+                let (on_i, on_j) = eval(pair).unwrap_or_default();
+                *fwd = on_i;
+                // SAFETY: `rev_pos` is a permutation of 0..len (built in `from_rows`), so
+                // this pair is the only writer of this element, and it is in bounds.
+                unsafe { *rev.0.add(rev_pos[k] as usize) = on_j };
+            },
+        );
+    }
+
+    /// Sum of the outputs on particle `s`: its forward pairs, then its reverse pairs.
+    #[inline]
+    pub fn sum_on(&self, s: usize) -> (Vec3, Vec3) {
+        let mut f = Vec3::ZERO;
+        let mut t = Vec3::ZERO;
+        for o in &self.fwd_out[self.fwd_start[s] as usize..self.fwd_start[s + 1] as usize] {
+            f += o.f;
+            t += o.t;
+        }
+        for o in &self.rev_out[self.rev_start[s] as usize..self.rev_start[s + 1] as usize] {
+            f += o.f;
+            t += o.t;
+        }
+        (f, t)
+    }
+
+    /// Force on the first particle of pair `k` in the last step [N].
+    pub fn force_on_i(&self, k: usize) -> Vec3 {
+        self.fwd_out[k].f
     }
 }
