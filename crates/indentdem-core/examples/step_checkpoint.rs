@@ -16,6 +16,11 @@ fn main() {
         world.set_dt(dt.parse().expect("DT")).expect("dt");
     }
     world.set_threads(threads).expect("threads");
+    if std::env::var_os("RESORT").is_some() {
+        world.request_rebuild();
+        world.run(1).expect("run");
+        world.counters = Default::default();
+    }
     let t0 = Instant::now();
     world.run(steps).expect("run");
     let wall = t0.elapsed().as_secs_f64();

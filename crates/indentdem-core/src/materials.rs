@@ -197,7 +197,19 @@ impl MaterialTable {
     /// Resolved parameters for materials `a` and `b`.
     #[inline]
     pub fn pair(&self, a: u32, b: u32) -> &ContactParams {
-        &self.params[a as usize * self.n + b as usize]
+        &self.params[self.pair_index(a, b) as usize]
+    }
+
+    /// Index of the parameters of materials `a` and `b`, for [`MaterialTable::by_index`].
+    #[inline]
+    pub fn pair_index(&self, a: u32, b: u32) -> u32 {
+        a * self.n as u32 + b
+    }
+
+    /// Parameters by the index of [`MaterialTable::pair_index`].
+    #[inline]
+    pub fn by_index(&self, k: u32) -> &ContactParams {
+        &self.params[k as usize]
     }
 
     /// The interaction as given for materials `a` and `b`.

@@ -241,6 +241,11 @@ impl World {
         Ok(())
     }
 
+    /// Rebuild the neighbour list (and re-sort, if due) at the next step.
+    pub fn request_rebuild(&mut self) {
+        self.needs_rebuild = true;
+    }
+
     /// Change gravity [m/s²].
     pub fn set_gravity(&mut self, g: Vec3) -> Result<()> {
         require_finite_vec("gravity", g)?;
@@ -536,8 +541,7 @@ impl World {
         if sort {
             let grid = &self.grid;
             let p = &self.particles;
-            let mut keys: Vec<(u64, u32)> =
-                (0..p.len()).map(|s| (grid.linear(grid.coords(p.x[s])) as u64, s as u32)).collect();
+            let mut keys: Vec<(u64, u32)> = (0..p.len()).map(|s| (grid.morton_key(p.x[s]), s as u32)).collect();
             // Keys are unique per particle once the tag breaks ties: deterministic order.
             keys.par_sort_unstable_by_key(|&(cell, s)| (cell, p.tag[s as usize]));
             let perm: Vec<u32> = keys.iter().map(|&(_, s)| s).collect();
@@ -601,7 +605,10 @@ impl World {
                 let kept_i = &kept[kept_start[i] as usize..kept_start[i + 1] as usize];
                 let mut row = merge_row(i as u32, &near, kept_i);
                 for pr in &mut row {
-                    pr.konst = pair_const(p, mats, i, pr.j as usize);
+                    let j = pr.j as usize;
+                    pr.konst = pair_const(p, mats, i, j);
+                    pr.params = mats.pair_index(p.material[i], p.material[j]);
+                    (pr.ri, pr.rj) = (p.radius[i], p.radius[j]);
                 }
                 row
             })
@@ -675,7 +682,7 @@ impl World {
         let dt = self.cfg.dt;
         self.pairs.evaluate_all(|pr| {
             let (i, j) = (pr.i as usize, pr.j as usize);
-            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let (ri, rj) = (pr.ri, pr.rj);
             if !pr.active {
                 let sum = ri + rj;
                 if p.x[i].distance_squared(p.x[j]) > sum * sum {
@@ -686,8 +693,7 @@ impl World {
                 pr.hist = ContactHistory::default();
             }
             let k = kinematics::particle_pair(p.x[i], p.x[j], ri, rj, p.v[i], p.v[j], p.omega[i], p.omega[j]);
-            let params = mats.pair(p.material[i], p.material[j]);
-            let out = contact::evaluate_with(params, &k, &pr.konst, dt, &mut pr.hist);
+            let out = contact::evaluate_with(mats.by_index(pr.params), &k, &pr.konst, dt, &mut pr.hist);
             if !out.alive {
                 pr.active = false;
                 pr.hist = ContactHistory::default();

@@ -50,6 +50,15 @@ impl CellGrid {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
 
+    /// Key of `x` on a Morton (Z-order) curve through sub-cells of half the cell size, so
+    /// that particles close in space get close keys (used for spatial sorting).
+    #[inline]
+    pub fn morton_key(&self, x: Vec3) -> u64 {
+        let r = (x - self.lo) * (2.0 * self.inv_cell);
+        let c = |v: f64| (v.max(0.0) as u64).min((1 << 21) - 1);
+        spread(c(r.x)) | (spread(c(r.y)) << 1) | (spread(c(r.z)) << 2)
+    }
+
     /// Bucket the particles at positions `x` by cell.
     pub fn build(&mut self, x: &[Vec3]) {
         let ncell = self.dims[0] * self.dims[1] * self.dims[2];
@@ -86,5 +95,29 @@ impl CellGrid {
                 }
             }
         }
+    }
+}
+
+/// Spread the low 21 bits of `v` so that bit k moves to bit 3k.
+fn spread(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | (x << 32)) & 0x1f_0000_0000_ffff;
+    x = (x | (x << 16)) & 0x1f_0000_ff00_00ff;
+    x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+    x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+    x = (x | (x << 2)) & 0x1249_2492_4924_9249;
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spread;
+
+    #[test]
+    fn spread_interleaves_bits() {
+        assert_eq!(spread(0b1), 0b1);
+        assert_eq!(spread(0b11), 0b1001);
+        assert_eq!(spread(0b101), 0b1_000_000);
+        assert_eq!(spread((1 << 21) - 1).count_ones(), 21);
     }
 }

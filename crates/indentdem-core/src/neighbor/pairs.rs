@@ -21,6 +21,12 @@ pub struct Pair {
     pub j: u32,
     /// Whether a contact record exists (created on first touch, deleted on detachment).
     pub active: bool,
+    /// Index of the pair's contact parameters in the material table.
+    pub params: u32,
+    /// Radius of i [m] (copied here so the loop streams it instead of looking it up).
+    pub ri: f64,
+    /// Radius of j [m].
+    pub rj: f64,
     /// Contact history (δ_max, tangential spring seen from i).
     pub hist: ContactHistory,
     /// Constants of the pair (pull-off force, dashpots, rolling lever).
