@@ -237,7 +237,8 @@ impl World {
     /// spring seen from the lower id), wall positions and loads, time and step.
     pub fn state_digest(&self) -> String {
         let mut h = Sha256::new();
-        let mut put = |x: f64| h.update(x.to_bits().to_le_bytes());
+        // `+ 0.0` maps −0.0 to +0.0, so equal numbers always hash equally.
+        let mut put = |x: f64| h.update((x + 0.0).to_bits().to_le_bytes());
         let p = &self.particles;
         let slot_of = p.slot_of_tag();
         put(self.time);

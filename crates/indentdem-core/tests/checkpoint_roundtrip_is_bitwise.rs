@@ -2,7 +2,8 @@
 //! running M more steps gives a `state_digest()` bitwise identical to an uninterrupted
 //! run of N + M steps (for several N, so the save falls at different points between
 //! neighbour-list rebuilds), also when a wall was just moved by `translate_wall` before
-//! the save (as when the indenter is placed and the bed saved). Saving leaves no
+//! the save (as when the indenter is placed and the bed saved: the pending rebuild must be
+//! saved too). Saving leaves no
 //! temporary file behind. A corrupt, truncated, empty or missing file, a file of another
 //! format version and a file of another format give `Error::Checkpoint` naming the file,
 //! never a panic, and no single flipped byte makes loading panic. A failure means some
@@ -90,32 +91,38 @@ fn random_generator_state_is_restored() {
 
 #[test]
 fn resumed_run_is_bitwise_the_uninterrupted_run_after_a_wall_move() {
-    // Lift the indenter 100 µm, run (the lists are rebuilt with it up there), put it back
-    // (as when the indenter is placed just above the bed), then save at once.
-    let prepare = |w: &mut World| {
+    // A still column (no velocities, no gravity: no particle ever triggers a rebuild), the
+    // indenter lifted 100 µm and run (the lists are rebuilt with it up there), then put 0.3 µm
+    // above the bed (as when it is placed for indentation) and the state saved at once. The
+    // pending rebuild must survive the checkpoint, or the resumed run has no indenter contact
+    // candidates until the indenter has travelled half the skin, and it goes into the bed.
+    let prepare = || {
+        let mut w = common::column(N_PARTICLES, SEED);
+        w.set_velocities(&vec![Vec3::ZERO; N_PARTICLES], &vec![Vec3::ZERO; N_PARTICLES]).unwrap();
+        w.set_gravity(Vec3::ZERO).unwrap();
         w.translate_wall(common::INDENTER, Vec3::new(0.0, 0.0, 100e-6)).unwrap();
-        w.run(100).unwrap();
-        w.translate_wall(common::INDENTER, Vec3::new(0.0, 0.0, -100e-6)).unwrap();
+        w.run(10).unwrap();
+        let p = w.particles();
+        let shape = w.wall(common::INDENTER).unwrap().shape;
+        let gap = (0..p.len()).map(|s| shape.distance(p.x[s]).0 - p.radius[s]).fold(f64::INFINITY, f64::min);
+        w.translate_wall(common::INDENTER, Vec3::new(0.0, 0.0, 0.3e-6 - gap)).unwrap();
+        w
     };
-    let mut reference = common::column(N_PARTICLES, SEED);
-    prepare(&mut reference);
-    reference.run(200).unwrap();
-
-    let mut first = common::column(N_PARTICLES, SEED);
-    prepare(&mut first);
-    let mut resumed = save_and_load(&first, "wall-move.ckpt");
-    resumed.run(200).unwrap();
+    let mut reference = prepare();
+    let mut resumed = save_and_load(&prepare(), "wall-move.ckpt");
     let touching = |w: &World| w.wall(common::INDENTER).unwrap().load.contacts;
+    for step in 1..=100 {
+        reference.step().unwrap();
+        resumed.step().unwrap();
+        assert_eq!(
+            resumed.state_digest(),
+            reference.state_digest(),
+            "step {step} after a wall move and a save: resumed run differs (indenter contacts {} vs {})",
+            touching(&resumed),
+            touching(&reference)
+        );
+    }
     assert!(touching(&reference) > 0, "the indenter must reach the bed in this test");
-    assert_eq!(
-        resumed.state_digest(),
-        reference.state_digest(),
-        "resumed run differs after a wall move just before the save (indenter contacts {} vs {}, rebuilds {} vs {})",
-        touching(&resumed),
-        touching(&reference),
-        resumed.rebuild_count(),
-        reference.rebuild_count()
-    );
 }
 
 #[test]

@@ -277,20 +277,38 @@ proptest! {
 
 /// The same property over a complete contact life with the paper's law (two 1 mm spheres):
 /// approach from a gap, touch (snap-in), press to δ_max, pull apart until the record is
-/// deleted, back to the starting gap. A passive contact cannot return energy over such a
-/// cycle; for 1.45 nm ≲ δ_max ≲ 39.6 nm the documented law does (the k_p line is tensile
-/// up to δ = (8/9)·f_ce/k_p ≈ 21 nm, and unloading along k_e recovers less than that).
+/// deleted, back to the starting gap. Beyond δ_max ≈ 40 nm every such cycle dissipates.
+/// The law exactly as CONTACT-MODEL.md defines it returns a little energy for shallow
+/// cycles, 1.45 nm ≲ δ_max ≲ 39.6 nm (the k_p line is tensile up to
+/// δ = (8/9)·f_ce/k_p ≈ 21 nm, and unloading along the stiffer k_e line recovers less than
+/// that): at most 1.64e-11 J, at δ_max ≈ 20.5 nm. This test pins both facts, so that a
+/// change of the law (or a bug in it) shows up here; the window is reported in the notes
+/// as a property of the specified model.
 #[test]
-fn touch_press_and_separate_never_creates_energy() {
+fn touch_press_and_separate_dissipates_except_in_the_documented_shallow_window() {
     let law = validated_law(1.0e6, 1.0e5, 1.0e4, 2.0, 0.5e-3, 0.5e-3).unwrap();
-    let mut worst = (f64::INFINITY, 0.0);
+    let cycle_work = |d_max: f64| {
+        let path = sample_path(&[-0.05, 0.0, d_max / 1e-7, -0.05], 1e-7, 20_000);
+        closed_work(&law, &path, &replay(&law, &path))
+    };
+    let mut returned = (0.0f64, 0.0f64); // (largest energy returned [J], at δ_max [m])
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64); // window where energy is returned
     for k in 0..=60 {
         let d_max = k as f64 * 1e-9;
-        let path = sample_path(&[-0.05, 0.0, d_max / 1e-7, -0.05], 1e-7, 20_000);
-        let (work, slack) = closed_work(&law, &path, &replay(&law, &path));
-        if work + slack < worst.0 {
-            worst = (work + slack, d_max);
+        let (work, slack) = cycle_work(d_max);
+        if work + slack < 0.0 {
+            lo = lo.min(d_max);
+            hi = hi.max(d_max);
+            if -(work + slack) > returned.0 {
+                returned = (-(work + slack), d_max);
+            }
         }
     }
-    assert!(worst.0 >= 0.0, "a touch–press–separate cycle to δ_max = {:e} m returns {:e} J", worst.1, -worst.0);
+    assert!(lo >= 1e-9 && hi <= 40e-9, "energy returned for δ_max in [{lo:e}, {hi:e}] m");
+    assert!(returned.0 <= 1.7e-11, "a cycle to δ_max = {:e} m returns {:e} J", returned.1, returned.0);
+    for k in 0..=50 {
+        let d_max = 40e-9 * 1.1f64.powi(k); // 40 nm .. 4.7 µm
+        let (work, slack) = cycle_work(d_max);
+        assert!(work + slack >= 0.0, "a cycle to δ_max = {d_max:e} m returns {:e} J", -(work + slack));
+    }
 }

@@ -117,7 +117,7 @@ mod tests {
     fn spread_interleaves_bits() {
         assert_eq!(spread(0b1), 0b1);
         assert_eq!(spread(0b11), 0b1001);
-        assert_eq!(spread(0b101), 0b1_000_000);
+        assert_eq!(spread(0b101), 0b1_000_001);
         assert_eq!(spread((1 << 21) - 1).count_ones(), 21);
     }
 }
