@@ -165,7 +165,8 @@ def run_bench(n_particles: int = PAPER_PARTICLES, steps: int = 2000, threads: in
     sim = settled_bed(n_particles, seed, rebuild=rebuild, threads=threads, bed_file=bed_file)
     sim.threads = threads
     sim.dt = zeta * sim.critical_time_step()
-    sim.step(warmup)
+    sim.request_rebuild()  # time the bed in this build's memory order
+    sim.step(max(warmup, 1))
     sim.reset_counters()
     t0 = time.perf_counter()
     sim.step(steps, chunk=steps)

@@ -359,6 +359,12 @@ class Simulation:
     def reset_counters(self) -> None:
         self._w.reset_counters()
 
+    def request_rebuild(self) -> None:
+        """Rebuild the neighbour list (and re-sort the particles in memory, if due) at the
+        next step. Never needed for correctness; the benchmark uses it so that a cached bed
+        is timed in the current memory order."""
+        self._w.request_rebuild()
+
     # ----- reproducibility ------------------------------------------------------------
 
     def save_checkpoint(self, path: str | os.PathLike) -> None:

@@ -24,7 +24,7 @@ use crate::error::{require_finite_vec, require_positive, Error, Result};
 use crate::integrate::{self, Found, Problem};
 use crate::materials::{MaterialTable, WallMaterial};
 use crate::math::Vec3;
-use crate::neighbor::pairs::PairOut;
+use crate::neighbor::pairs::{PairEval, PairOut};
 use crate::neighbor::{CellGrid, Pair, PairList};
 use crate::particles::{ParticleInit, Particles};
 use crate::timestep;
@@ -686,7 +686,7 @@ impl World {
             if !pr.active {
                 let sum = ri + rj;
                 if p.x[i].distance_squared(p.x[j]) > sum * sum {
-                    return None;
+                    return PairEval::Untouched;
                 }
                 // First touch (δ ≥ 0): a new record with δ_max = 0.
                 pr.active = true;
@@ -697,12 +697,12 @@ impl World {
             if !out.alive {
                 pr.active = false;
                 pr.hist = ContactHistory::default();
-                return None;
+                return PairEval::Cleared;
             }
             let on_i = PairOut { f: out.force, t: k.branch_i.cross(out.tangential) - out.roll_axis * (out.roll * ri) };
             let on_j =
                 PairOut { f: -out.force, t: k.branch_j.cross(-out.tangential) + out.roll_axis * (out.roll * rj) };
-            Some((on_i, on_j))
+            PairEval::Contact(on_i, on_j)
         });
     }
 

@@ -335,6 +335,9 @@ impl PyWorld {
         d.set_item("neighbor_pairs", self.inner.pair_list().pairs.len())?;
         Ok(d)
     }
+    fn request_rebuild(&mut self) {
+        self.inner.request_rebuild();
+    }
     fn reset_counters(&mut self) {
         self.inner.counters = Default::default();
     }

@@ -19,6 +19,6 @@ pub fn rolling_resistance(mu_r: f64, f_n_abs: f64, omega_rel: Vec3, dt: f64, lev
     }
     let full = mu_r * f_n_abs;
     // Cap: dt·m·lever ≤ |ω_rel|, so one step cannot reverse the relative rotation.
-    let cap = if lever > 0.0 { w / (dt * lever) } else { f64::INFINITY };
-    (full.min(cap), omega_rel * (1.0 / w))
+    let m = if full * (dt * lever) <= w { full } else { w / (dt * lever) };
+    (m, omega_rel * (1.0 / w))
 }

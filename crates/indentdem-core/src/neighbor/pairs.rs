@@ -61,6 +61,17 @@ pub struct PairList {
     pub rev_out: Vec<PairOut>,
 }
 
+/// What evaluating a pair produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PairEval {
+    /// No contact record before or after: its outputs stay zero.
+    Untouched,
+    /// The record was deleted this step: its outputs become zero.
+    Cleared,
+    /// A contact: what it exerts on i and on j.
+    Contact(PairOut, PairOut),
+}
+
 /// Scattered writes into `rev_out` from the parallel pair loop. Each pair writes only its
 /// own position `rev_pos[k]`, and `rev_pos` is a permutation, so no two writes alias.
 struct RevWriter(*mut PairOut);
@@ -102,18 +113,21 @@ impl PairList {
         self.pairs.iter().filter(|p| p.active).count()
     }
 
-    /// Run `eval` on every pair in parallel; it returns the outputs on i and on j, or
-    /// `None` when the pair has no contact record (its outputs are then zero).
+    /// Run `eval` on every pair in parallel; it says what the pair exerts on i and on j.
     pub fn evaluate_all<F>(&mut self, eval: F)
     where
-        F: Fn(&mut Pair) -> Option<(PairOut, PairOut)> + Sync,
+        F: Fn(&mut Pair) -> PairEval + Sync,
     {
         let rev = RevWriter(self.rev_out.as_mut_ptr());
         let rev = &rev;
         let rev_pos = &self.rev_pos;
-        self.pairs.par_iter_mut().zip(self.fwd_out.par_iter_mut()).enumerate().with_min_len(512).for_each(
+        self.pairs.par_iter_mut().zip(self.fwd_out.par_iter_mut()).enumerate().with_min_len(2048).for_each(
             |(k, (pair, fwd))| {
-                let (on_i, on_j) = eval(pair).unwrap_or_default();
+                let (on_i, on_j) = match eval(pair) {
+                    PairEval::Untouched => return, // outputs are zero already
+                    PairEval::Cleared => (PairOut::default(), PairOut::default()),
+                    PairEval::Contact(on_i, on_j) => (on_i, on_j),
+                };
                 *fwd = on_i;
                 // SAFETY: `rev_pos` is a permutation of 0..len (built in `from_rows`), so
                 // this pair is the only writer of this element, and it is in bounds.
