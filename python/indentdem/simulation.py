@@ -344,6 +344,24 @@ class Simulation:
         """Particle–wall contact records of enabled walls."""
         return self._w.wall_contact_count()
 
+    def bin_stress(self, center, size) -> tuple[np.ndarray, int]:
+        """Stress in an axis-aligned bin by the paper's Eq 9 (SPEC §4).
+
+        σ_ij = −(1/V)·Σ_p Σ_c (x^c − x^p)_i·F^c_j over the particles whose centres are in
+        the box and all their contacts (particles and walls) of the last step; compression
+        is positive.
+
+        Args:
+            center: (3,) [m] centre of the box.
+            size: (3,) [m] edge lengths (the paper's bin: 5.2 × 5.2 × 4.2 mm).
+
+        Returns:
+            ``(sigma, n)``: (3, 3) float64 [Pa] (row = position component, column = force
+            component) and the number of particles in the bin.
+        """
+        sig, n = self._w.bin_stress([float(v) for v in center], [float(v) for v in size])
+        return np.array(sig).reshape(3, 3), int(n)
+
     def kinetic_energy(self) -> float:
         """Total kinetic energy, translation + rotation [J]."""
         return self._w.kinetic_energy()

@@ -31,6 +31,7 @@ pub mod materials;
 pub mod math;
 pub mod neighbor;
 pub mod particles;
+pub mod probe;
 pub mod reference;
 pub mod timestep;
 pub mod walls;

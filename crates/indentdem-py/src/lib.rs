@@ -335,6 +335,14 @@ impl PyWorld {
         d.set_item("neighbor_pairs", self.inner.pair_list().pairs.len())?;
         Ok(d)
     }
+    /// Eq 9 stress [Pa] (row-major 3×3) in the box `center`, `size` [m], and the particle count.
+    fn bin_stress(&self, center: [f64; 3], size: [f64; 3]) -> PyResult<(Vec<f64>, u32)> {
+        for (k, &v) in size.iter().enumerate() {
+            indentdem_core::error::require_positive(&format!("size[{k}]"), v, "m").map_err(py_err)?;
+        }
+        let s = self.inner.bin_stress(Vec3::from_array(center), Vec3::from_array(size));
+        Ok((s.sigma.iter().flatten().copied().collect(), s.n_particles))
+    }
     fn request_rebuild(&mut self) {
         self.inner.request_rebuild();
     }
