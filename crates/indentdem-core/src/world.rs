@@ -562,6 +562,8 @@ impl World {
     /// `shape_at_rebuild`, merging the carried contact histories (matched by tag).
     fn build_lists(&mut self, carried: Vec<CarriedPair>, carried_walls: Vec<Vec<(u32, ContactHistory)>>) {
         let n = self.particles.len();
+        // The histories to keep are in `carried`: free the old list before building the new.
+        self.pairs = PairList::default();
         let slot_of = self.particles.slot_of_tag();
         // Carried pairs in slot terms, oriented i < j (the spring is seen from i).
         let mut kept: Vec<(u32, u32, ContactHistory)> = carried

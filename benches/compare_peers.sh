@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Time indentdem beside the peer DEM codes (LIGGGHTS 3.8, LAMMPS) on the peers' settled
+# 29 000-particle bed, one run after another in one sitting, and print the ratios.
+#
+# usage: benches/compare_peers.sh [STEPS=5000] [THREADS="1 2"] [PEERS=../shared/peers]
+#
+# The peers are installed from Debian's packages if missing (liggghts, lammps; as root).
+# indentdem times the same bed (`indentdem bench --bed`), relaxed once under its own
+# contact law (cached). Run nothing else meanwhile: the machine has 2 cores.
+set -euo pipefail
+STEPS=${1:-5000}
+THREADS=${2:-"1 2"}
+HERE=$(cd "$(dirname "$0")/.." && pwd)
+PEERS=${3:-$HERE/../shared/peers}
+[ -d "$PEERS" ] || { echo "no peers folder at $PEERS (give it as the third argument)" >&2; exit 2; }
+BED="$PEERS/work/bed_dense.lig.data.gz"
+
+if ! command -v liggghts >/dev/null || ! command -v lmp >/dev/null; then
+  echo "installing liggghts and lammps from Debian's packages" >&2
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts lammps >/dev/null
+fi
+command -v indentdem >/dev/null || { echo "indentdem is not installed: pip install ." >&2; exit 2; }
+
+WORK=$(mktemp -d)
+cp -r "$PEERS" "$WORK/" && chmod -R u+w "$WORK/peers"
+rate() { sed -n 's/^particle_steps_per_s=//p' | tail -n 1; }
+ours() {
+  indentdem bench --bed "$BED" --steps "$STEPS" --threads "$1" 2>/dev/null \
+    | python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); print(d["particle_steps_per_s"], d["contacts_per_particle"], d["state_digest"][:12])'
+}
+
+printf '%-8s %-14s %-14s %-14s %-10s %-10s %s\n' threads indentdem LIGGGHTS LAMMPS "x LIGGGHTS" "x LAMMPS" digest
+for t in $THREADS; do
+  lig=$(bash "$WORK/peers/run_liggghts.sh" "$t" "$STEPS" | rate)
+  lmp=$(bash "$WORK/peers/run_lammps.sh" "$t" "$STEPS" | rate)
+  read -r mine contacts digest < <(ours "$t")
+  printf '%-8s %-14s %-14s %-14s %-10s %-10s %s\n' "$t" "$mine" "$lig" "$lmp" \
+    "$(python3 -c "print(f'{$mine/$lig:.2f}')")" "$(python3 -c "print(f'{$mine/$lmp:.2f}')")" "$digest"
+done
+echo "(particle-steps/s; $STEPS steps of the 29 000-particle bed; indentdem contacts per particle: $contacts)"
