@@ -111,75 +111,83 @@ class Simulation:
         seed: int = 0,
         threads: int | None = None,
         allow_overlap: bool = False,
-        _world: _core.World | None = None,
     ) -> None:
-        if _world is not None:
-            self._w = _world
+        x = _rows("positions", positions, None, 3)
+        n = x.shape[0]
+        r = _rows("radii", radii, n)
+        if masses is None:
+            if density is None:
+                raise ConfigError("invalid masses: give either masses (N,) [kg] or density [kg/m^3]")
+            if not (np.isfinite(density) and density > 0):
+                raise ConfigError(f"invalid density = {density}: must be a finite number > 0 kg/m^3")
+            m = density * 4.0 / 3.0 * np.pi * r**3
         else:
-            x = _rows("positions", positions, None, 3)
-            n = x.shape[0]
-            r = _rows("radii", radii, n)
-            if masses is None:
-                if density is None:
-                    raise ConfigError("invalid masses: give either masses (N,) [kg] or density [kg/m^3]")
-                if not (np.isfinite(density) and density > 0):
-                    raise ConfigError(f"invalid density = {density}: must be a finite number > 0 kg/m^3")
-                m = density * 4.0 / 3.0 * np.pi * r**3
-            else:
-                m = _rows("masses", masses, n)
-            if n == 0:
-                raise ConfigError("invalid positions: shape (0, 3), at least one particle is needed")
-            mats = np.asarray(materials)
-            if mats.ndim == 0:
-                mats = np.full(n, mats)
-            if mats.shape != (n,):
-                raise ConfigError(f"invalid materials: shape {mats.shape}, must be ({n},) or a scalar")
-            ids = np.asarray(mats, dtype=np.float64)
-            bad = np.flatnonzero(~np.isfinite(ids) | (ids < 0) | (ids != np.round(ids)))
-            if bad.size:
-                k = int(bad[0])
-                raise ConfigError(f"invalid materials[{k}] = {mats[k]!r}: material ids must be integers >= 0")
-            mats = ids.astype(np.uint32)
-            if isinstance(interactions, Interaction):
-                table = {(0, 0): interactions}
-            else:
-                table = dict(interactions)
-            if not table:
-                raise ConfigError("invalid interactions: empty; give one Interaction per pair of material ids")
-            # Material ids are those the interactions name; a particle's id beyond them is
-            # reported by the engine as materials[k].
-            n_materials = 1 + max(max(int(a), int(b)) for a, b in table)
-            lo, hi = domain
-            self._w = _core.World(
-                domain_lo=[float(v) for v in lo],
-                domain_hi=[float(v) for v in hi],
-                gravity=[float(v) for v in gravity],
-                dt=float(dt),
-                skin=float(skin),
-                sort_every=int(sort_every),
-                n_materials=n_materials,
-                interactions=[inter.as_core(a, b) for (a, b), inter in table.items()],
-                positions=x,
-                radii=r,
-                masses=m,
-                materials=mats,
-                inertias=None if inertias is None else _rows("inertias", inertias, n),
-                velocities=None if velocities is None else _rows("velocities", velocities, n, 3),
-                angular_velocities=None
-                if angular_velocities is None
-                else _rows("angular_velocities", angular_velocities, n, 3),
-                seed=int(seed),
-                allow_overlap=bool(allow_overlap),
-            )
-        self.threads = threads if threads is not None else int(os.environ.get("INDENTDEM_THREADS", "0"))
+            m = _rows("masses", masses, n)
+        if n == 0:
+            raise ConfigError("invalid positions: shape (0, 3), at least one particle is needed")
+        mats = np.asarray(materials)
+        if mats.ndim == 0:
+            mats = np.full(n, mats)
+        if mats.shape != (n,):
+            raise ConfigError(f"invalid materials: shape {mats.shape}, must be ({n},) or a scalar")
+        ids = np.asarray(mats, dtype=np.float64)
+        bad = np.flatnonzero(~np.isfinite(ids) | (ids < 0) | (ids != np.round(ids)))
+        if bad.size:
+            k = int(bad[0])
+            raise ConfigError(f"invalid materials[{k}] = {mats[k]!r}: material ids must be integers >= 0")
+        mats = ids.astype(np.uint32)
+        if isinstance(interactions, Interaction):
+            table = {(0, 0): interactions}
+        else:
+            table = dict(interactions)
+        if not table:
+            raise ConfigError("invalid interactions: empty; give one Interaction per pair of material ids")
+        # Material ids are those the interactions name; a particle's id beyond them is
+        # reported by the engine as materials[k].
+        n_materials = 1 + max(max(int(a), int(b)) for a, b in table)
+        if len(domain) != 2:
+            raise ConfigError(f"invalid domain {domain!r}: must be (lo, hi), two corners of 3 numbers [m]")
+        lo, hi = domain
+        self._w = _core.World(
+            domain_lo=[float(v) for v in lo],
+            domain_hi=[float(v) for v in hi],
+            gravity=[float(v) for v in gravity],
+            dt=float(dt),
+            skin=float(skin),
+            sort_every=int(sort_every),
+            n_materials=n_materials,
+            interactions=[inter.as_core(a, b) for (a, b), inter in table.items()],
+            positions=x,
+            radii=r,
+            masses=m,
+            materials=mats,
+            inertias=None if inertias is None else _rows("inertias", inertias, n),
+            velocities=None if velocities is None else _rows("velocities", velocities, n, 3),
+            angular_velocities=None
+            if angular_velocities is None
+            else _rows("angular_velocities", angular_velocities, n, 3),
+            seed=int(seed),
+            allow_overlap=bool(allow_overlap),
+        )
+        self._set_default_threads(threads)
+
+    def _set_default_threads(self, threads: int | None) -> None:
+        if threads is None:
+            env = os.environ.get("INDENTDEM_THREADS", "0")
+            if not env.isdigit():
+                raise ConfigError(f"invalid INDENTDEM_THREADS = {env!r}: must be an integer >= 0 (0 = all cores)")
+            threads = int(env)
+        self.threads = threads
 
     # ----- construction ---------------------------------------------------------------
 
     @classmethod
     def load(cls, path: str | os.PathLike, *, threads: int | None = None) -> Simulation:
         """Load a checkpoint written by :meth:`save_checkpoint`."""
-        return cls(positions=None, radii=None, interactions=None, dt=0, domain=((), ()),  # type: ignore[arg-type]
-                   threads=threads, _world=_core.World.load_checkpoint(Path(path)))
+        sim = cls.__new__(cls)
+        sim._w = _core.World.load_checkpoint(Path(path))
+        sim._set_default_threads(threads)
+        return sim
 
     def add_plane(self, name: str, *, point, normal, material: WallMaterial, enabled: bool = True) -> int:
         """Add an infinite plane through ``point`` [m]; particles stay on the side ``normal``
