@@ -69,14 +69,7 @@ fn ck_err(path: &Path, reason: impl ToString) -> Error {
 impl World {
     /// Serialize the complete state to bytes.
     pub fn to_checkpoint_bytes(&self) -> Vec<u8> {
-        let tag = &self.particles.tag;
-        let contacts = self
-            .pairs
-            .pairs
-            .iter()
-            .filter(|p| p.active)
-            .map(|p| (tag[p.i as usize], tag[p.j as usize], p.hist))
-            .collect();
+        let contacts = self.carried_pair_contacts();
         let carried_walls = self.carried_wall_contacts();
         let walls = self
             .walls
@@ -254,23 +247,9 @@ impl World {
             put(p.mass[s]);
             put(p.material[s] as f64);
         }
-        let mut contacts: Vec<(u32, u32, ContactHistory)> = self
-            .pairs
-            .pairs
-            .iter()
-            .filter(|c| c.active)
-            .map(|c| {
-                let (a, b) = (p.tag[c.i as usize], p.tag[c.j as usize]);
-                let mut hist = c.hist;
-                if a > b {
-                    hist.spring = -hist.spring;
-                }
-                (a.min(b), a.max(b), hist)
-            })
-            .collect();
-        contacts.sort_unstable_by_key(|&(a, b, _)| (a, b));
+        let contacts = self.canonical_pair_contacts();
         put(contacts.len() as f64);
-        for (a, b, hist) in contacts {
+        for ((a, b), hist) in contacts {
             put(a as f64);
             put(b as f64);
             put(hist.delta_max);

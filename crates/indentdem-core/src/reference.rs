@@ -40,15 +40,7 @@ impl ReferenceSim {
         let mut particles = world.particles.clone();
         particles.permute(&slot_of);
         let tag = &world.particles.tag;
-        let mut contacts = BTreeMap::new();
-        for p in world.pairs.pairs.iter().filter(|p| p.active) {
-            let (a, b) = (tag[p.i as usize], tag[p.j as usize]);
-            let mut h = p.hist;
-            if a > b {
-                h.spring = -h.spring;
-            }
-            contacts.insert((a.min(b), a.max(b)), h);
-        }
+        let contacts: BTreeMap<(u32, u32), ContactHistory> = world.canonical_pair_contacts().into_iter().collect();
         let mut wall_contacts = BTreeMap::new();
         for (wi, w) in world.walls.iter().enumerate() {
             for c in w.contacts.iter().filter(|c| c.active) {

@@ -515,17 +515,33 @@ impl World {
     // ----- neighbour lists --------------------------------------------------------------
 
     fn rebuild_carrying(&mut self) {
-        let tag = &self.particles.tag;
-        let carried: Vec<CarriedPair> = self
-            .pairs
-            .pairs
-            .iter()
-            .filter(|p| p.active)
-            .map(|p| (tag[p.i as usize], tag[p.j as usize], p.hist))
-            .collect();
+        let carried = self.carried_pair_contacts();
         let carried_walls = self.carried_wall_contacts();
         let sort = self.cfg.sort_every > 0 && self.rebuilds % self.cfg.sort_every as u64 == 0;
         self.rebuild(sort, carried, carried_walls);
+    }
+
+    /// Active particle contacts as `(tag of i, tag of j, history seen from i)`, in list order.
+    pub(crate) fn carried_pair_contacts(&self) -> Vec<CarriedPair> {
+        let tag = &self.particles.tag;
+        self.pairs.pairs.iter().filter(|p| p.active).map(|p| (tag[p.i as usize], tag[p.j as usize], p.hist)).collect()
+    }
+
+    /// Active particle contacts keyed by (lower id, higher id), the spring seen from the lower
+    /// id, sorted by key: a form that does not depend on the slot order.
+    pub(crate) fn canonical_pair_contacts(&self) -> Vec<((u32, u32), ContactHistory)> {
+        let mut out: Vec<((u32, u32), ContactHistory)> = self
+            .carried_pair_contacts()
+            .into_iter()
+            .map(|(a, b, mut h)| {
+                if a > b {
+                    h.spring = -h.spring;
+                }
+                ((a.min(b), a.max(b)), h)
+            })
+            .collect();
+        out.sort_unstable_by_key(|&(key, _)| key);
+        out
     }
 
     /// Active wall contacts as `(tag, history)` per wall.
@@ -607,10 +623,7 @@ impl World {
                 let kept_i = &kept[kept_start[i] as usize..kept_start[i + 1] as usize];
                 let mut row = merge_row(i as u32, &near, kept_i);
                 for pr in &mut row {
-                    let j = pr.j as usize;
-                    pr.konst = pair_const(p, mats, i, j);
-                    pr.params = mats.pair_index(p.material[i], p.material[j]);
-                    (pr.ri, pr.rj) = (p.radius[i], p.radius[j]);
+                    set_pair_constants(pr, p, mats);
                 }
                 row
             })
@@ -818,11 +831,15 @@ impl WallIndex {
     }
 }
 
-/// Constants of the pair of slots `i`, `j`: R* (paper Eq 5), m*, and the rolling lever.
-fn pair_const(p: &Particles, mats: &MaterialTable, i: usize, j: usize) -> PairConst {
+/// Fill in what a pair needs besides its history: radii, parameter index, and the
+/// constants from R* (paper Eq 5), m* and the rolling lever.
+fn set_pair_constants(pr: &mut Pair, p: &Particles, mats: &MaterialTable) {
+    let (i, j) = (pr.i as usize, pr.j as usize);
     let (ri, rj, mi, mj) = (p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
+    pr.params = mats.pair_index(p.material[i], p.material[j]);
     let lever = ri * p.inv_inertia[i] + rj * p.inv_inertia[j];
-    PairConst::new(mats.pair(p.material[i], p.material[j]), ri * rj / (ri + rj), mi * mj / (mi + mj), lever)
+    pr.konst = PairConst::new(mats.by_index(pr.params), ri * rj / (ri + rj), mi * mj / (mi + mj), lever);
+    (pr.ri, pr.rj) = (ri, rj);
 }
 
 /// Merge the grid neighbours `near` (sorted) of particle `i` with its carried contacts

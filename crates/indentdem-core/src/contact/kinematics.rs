@@ -23,6 +23,17 @@ pub struct ContactKinematics {
     pub branch_j: Vec3,
 }
 
+/// Geometry of the contact between spheres i and j: unit normal from j to i, overlap δ [m],
+/// and the branch vectors from each centre to the mid-overlap contact point [m].
+#[inline]
+pub fn pair_geometry(xi: Vec3, xj: Vec3, ri: f64, rj: f64) -> (Vec3, f64, Vec3, Vec3) {
+    let d = xi - xj;
+    let dist = d.length();
+    let normal = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::Z };
+    let overlap = ri + rj - dist;
+    (normal, overlap, -normal * (ri - 0.5 * overlap), normal * (rj - 0.5 * overlap))
+}
+
 /// Kinematics of the contact between particles i and j.
 #[allow(clippy::too_many_arguments)]
 #[inline]
@@ -36,12 +47,7 @@ pub fn particle_pair(
     wi: Vec3,
     wj: Vec3,
 ) -> ContactKinematics {
-    let d = xi - xj;
-    let dist = d.length();
-    let normal = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::Z };
-    let overlap = ri + rj - dist;
-    let branch_i = -normal * (ri - 0.5 * overlap);
-    let branch_j = normal * (rj - 0.5 * overlap);
+    let (normal, overlap, branch_i, branch_j) = pair_geometry(xi, xj, ri, rj);
     let v_rel = (vi + wi.cross(branch_i)) - (vj + wj.cross(branch_j));
     let vn_signed = v_rel.dot(normal);
     ContactKinematics {

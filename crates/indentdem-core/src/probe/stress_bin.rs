@@ -9,6 +9,7 @@
 //! in a fixed order (pairs in list order, then walls), so it does not depend on the thread
 //! count.
 
+use crate::contact::kinematics::pair_geometry;
 use crate::math::Vec3;
 use crate::world::World;
 
@@ -51,16 +52,13 @@ impl World {
                 continue;
             }
             // Branch vectors to the mid-overlap point, as the contact law uses them.
-            let d = p.x[i] - p.x[j];
-            let dist = d.length();
-            let n = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::Z };
-            let overlap = pr.ri + pr.rj - dist;
+            let (_, _, branch_i, branch_j) = pair_geometry(p.x[i], p.x[j], pr.ri, pr.rj);
             let f_i = self.pairs.force_on_i(k);
             if in_i {
-                add_dyad(&mut sum, -n * (pr.ri - 0.5 * overlap), f_i);
+                add_dyad(&mut sum, branch_i, f_i);
             }
             if in_j {
-                add_dyad(&mut sum, n * (pr.rj - 0.5 * overlap), -f_i);
+                add_dyad(&mut sum, branch_j, -f_i);
             }
         }
         for w in self.walls.iter().filter(|w| w.enabled) {
