@@ -237,6 +237,26 @@ class Simulation:
     def n_walls(self) -> int:
         return self._w.n_walls()
 
+    def set_piston_servo(self, wall: int, *, speed: float, target_force: float, window_steps: int) -> None:
+        """Drive a plane wall as the consolidation piston (SPEC §3 stage 3): along its normal
+        at ``speed`` [m/s] until the mean compressive force over the last ``window_steps``
+        steps reaches ``target_force`` [N], then back at the same speed until that mean is
+        zero, then stop. The engine updates it every step."""
+        if not (isinstance(window_steps, int) and window_steps >= 1):
+            raise ConfigError(f"invalid window_steps = {window_steps!r}: must be an integer >= 1")
+        self._w.set_wall_servo(int(wall), float(speed), float(target_force), int(window_steps))
+
+    def clear_servo(self, wall: int) -> None:
+        """Remove a wall's servo drive (it keeps its last velocity)."""
+        self._w.clear_wall_servo(int(wall))
+
+    def servo(self, wall: int) -> dict | None:
+        """The servo state of a wall: ``phase`` (loading, unloading, done), ``mean_force``,
+        ``peak_mean_force``, ``target_force`` [N], ``travel``, ``travel_at_peak`` [m] (into the
+        bed positive), ``speed`` [m/s], ``window`` [steps]; None without a servo."""
+        d = self._w.servo_state(int(wall))
+        return None if d is None else dict(d)
+
     # ----- stepping -------------------------------------------------------------------
 
     def step(self, n: int = 1, *, chunk: int = 500) -> None:
@@ -245,6 +265,32 @@ class Simulation:
         if n < 0:
             raise ConfigError(f"invalid n = {n}: the number of steps must be >= 0")
         self._w.run(int(n), int(chunk))
+
+    def run_until(self, conditions, *, max_steps: int, chunk: int = 500) -> tuple[int, int | None]:
+        """Step until one of ``conditions`` holds (tested in the engine before every step)
+        or ``max_steps`` steps are taken. The GIL is released; Ctrl-C is honoured every
+        ``chunk`` steps.
+
+        Conditions are tuples: ``("at_rest", ke_per_particle_J, max_speed_m_s)``,
+        ``("servo_done", wall)``, ``("wall_touched", wall)`` (its first contact),
+        ``("wall_at_or_below", wall, z_m)`` (its reference point's height).
+
+        Returns ``(steps taken, index of the condition met, or None)``.
+        """
+        if max_steps < 0:
+            raise ConfigError(f"invalid max_steps = {max_steps}: must be >= 0")
+        steps, hit = self._w.run_until(int(max_steps), [tuple(c) for c in conditions], int(chunk))
+        return int(steps), hit
+
+    @property
+    def user_state(self) -> str:
+        """Opaque text (e.g. JSON) of the protocol driving this simulation, saved in every
+        checkpoint together with the state, so both are always consistent."""
+        return self._w.user_state
+
+    @user_state.setter
+    def user_state(self, value: str) -> None:
+        self._w.user_state = str(value)
 
     @property
     def threads(self) -> int:

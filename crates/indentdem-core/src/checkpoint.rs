@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::materials::{Interaction, MaterialTable, WallMaterial};
 use crate::math::Vec3;
 use crate::particles::Particles;
-use crate::walls::{Wall, WallLoad, WallShape};
+use crate::walls::{PistonServo, Wall, WallLoad, WallShape};
 use crate::world::{World, WorldConfig};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -41,6 +41,8 @@ struct WallState {
     travel: Vec3,
     load: WallLoad,
     contacts: Vec<(u32, ContactHistory)>,
+    #[serde(default)]
+    servo: Option<PistonServo>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -60,6 +62,8 @@ struct Snapshot {
     #[serde(default)]
     needs_rebuild: bool,
     rng: ChaCha8Rng,
+    #[serde(default)]
+    user_state: String,
 }
 
 fn ck_err(path: &Path, reason: impl ToString) -> Error {
@@ -85,6 +89,7 @@ impl World {
                 travel: w.travel,
                 load: w.load,
                 contacts,
+                servo: w.servo.clone(),
             })
             .collect();
         let snap = Snapshot {
@@ -102,6 +107,7 @@ impl World {
             rebuilds: self.rebuilds,
             needs_rebuild: self.needs_rebuild,
             rng: self.rng.clone(),
+            user_state: self.user_state.clone(),
         };
         rmp_serde::to_vec_named(&snap).expect("serializing plain data cannot fail")
     }
@@ -183,6 +189,7 @@ impl World {
             return Err(ck_err(p, "contact refers to a particle that does not exist"));
         }
         let s_needs_rebuild = s.needs_rebuild;
+        let user_state = s.user_state;
         let materials = MaterialTable::new(s.n_materials, &s.interactions)?;
         let mut carried_walls = Vec::new();
         let walls = s
@@ -199,6 +206,7 @@ impl World {
                     material: w.material,
                     velocity: w.velocity,
                     enabled: w.enabled,
+                    servo: w.servo,
                     load: w.load,
                     params,
                     shape_at_rebuild: w.shape_at_rebuild,
@@ -222,6 +230,7 @@ impl World {
         )?;
         // A rebuild that was due when the checkpoint was written is still due.
         world.needs_rebuild = s_needs_rebuild;
+        world.user_state = user_state;
         Ok(world)
     }
 

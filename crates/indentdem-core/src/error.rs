@@ -109,6 +109,15 @@ pub fn require_non_negative(name: &str, value: f64, unit: &str) -> Result<()> {
     }
 }
 
+/// Check that `value` is finite.
+pub fn require_finite(name: &str, value: f64) -> Result<()> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::invalid(name, value, "must be a finite number"))
+    }
+}
+
 /// Check that all components of a vector are finite.
 pub fn require_finite_vec(name: &str, v: Vec3) -> Result<()> {
     if crate::math::is_finite(v) {

@@ -17,6 +17,7 @@
 //! - [`walls`]: analytic walls (plane, inner cylinder, sphere) and their loads;
 //! - [`neighbor`]: cell grid and the half pair list with per-contact history;
 //! - [`world`]: the state of one simulation and its time step;
+//! - [`stop`]: stop conditions tested every step, and the piston servo's update;
 //! - [`checkpoint`]: versioned snapshots and the state digest;
 //! - [`generate`]: seeded non-overlapping placement of particles;
 //! - [`reference`]: a slow O(N²) force oracle for tests.
@@ -33,6 +34,7 @@ pub mod neighbor;
 pub mod particles;
 pub mod probe;
 pub mod reference;
+pub mod stop;
 pub mod timestep;
 pub mod walls;
 pub mod world;

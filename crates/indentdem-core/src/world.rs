@@ -13,7 +13,8 @@
 //! 6. gather and second half kick, in one pass: every particle sums its own contacts in a
 //!    fixed order (forward pairs, reverse pairs, then walls in wall order) and kicks, with
 //!    the guard (non-finite or runaway velocities);
-//! 7. wall loads, summed serially in candidate order.
+//! 7. wall loads, summed serially in candidate order; servo drives read them and set
+//!    their walls' velocities for the next step (`stop` module).
 //!
 //! Every reduction has a fixed order, so results are bitwise identical for any number
 //! of threads.
@@ -88,12 +89,15 @@ pub struct World {
     pub(crate) rebuilds: u64,
     pub(crate) rng: ChaCha8Rng,
     pub(crate) needs_rebuild: bool,
+    /// Opaque state of the protocol driving this world (e.g. JSON), saved in every
+    /// checkpoint, so that the protocol's progress and the world are saved together.
+    pub user_state: String,
     /// Whether walls may be added through particles (a world built with
     /// `ParticleInit::allow_overlap`, e.g. an imported bed).
     allow_overlap: bool,
     grid: CellGrid,
     wall_index: WallIndex,
-    pool: Option<Arc<rayon::ThreadPool>>,
+    pub(crate) pool: Option<Arc<rayon::ThreadPool>>,
     /// Per-stage timers.
     pub counters: StageCounters,
 }
@@ -129,6 +133,7 @@ impl World {
             rebuilds: 0,
             rng: ChaCha8Rng::seed_from_u64(seed),
             needs_rebuild: true,
+            user_state: String::new(),
             allow_overlap: init.allow_overlap,
             grid: CellGrid::default(),
             wall_index: WallIndex::default(),
@@ -172,6 +177,7 @@ impl World {
             rebuilds,
             rng,
             needs_rebuild: false,
+            user_state: String::new(),
             allow_overlap: false,
             grid: CellGrid::default(),
             wall_index: WallIndex::default(),
@@ -330,6 +336,7 @@ impl World {
             material,
             velocity: Vec3::ZERO,
             enabled: false,
+            servo: None,
             load: WallLoad::default(),
             params,
             shape_at_rebuild: shape,
@@ -466,6 +473,7 @@ impl World {
         // 6–7. gather and second half kick (one pass), with the guard; then wall loads.
         let bad = self.gather_and_kick();
         self.sum_wall_loads();
+        self.update_servos();
         self.time += dt;
         self.step += 1;
         self.counters.steps += 1;

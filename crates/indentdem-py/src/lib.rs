@@ -6,7 +6,8 @@ use indentdem_core::error::Error;
 use indentdem_core::generate::{self, SizeDistribution};
 use indentdem_core::materials::{Interaction, MaterialTable, WallMaterial};
 use indentdem_core::particles::ParticleInit;
-use indentdem_core::walls::WallShape;
+use indentdem_core::stop::StopCondition;
+use indentdem_core::walls::{PistonServo, ServoPhase, WallShape};
 use indentdem_core::world::{World, WorldConfig};
 use indentdem_core::{contact, timestep, Vec3};
 use numpy::ndarray::Array2;
@@ -214,6 +215,75 @@ impl PyWorld {
         Ok(())
     }
 
+    /// Step until a condition holds or `max_steps` are taken, the GIL released, checking for
+    /// Ctrl-C every `chunk` steps. Conditions are tuples: `("at_rest", ke_J, v_m_s)`,
+    /// `("servo_done", wall)`, `("wall_touched", wall)`, `("wall_at_or_below", wall, z_m)`.
+    /// Returns `(steps taken, index of the condition met or None)`.
+    #[pyo3(signature = (max_steps, conditions, chunk=500))]
+    fn run_until(
+        &mut self,
+        py: Python<'_>,
+        max_steps: u64,
+        conditions: Vec<Bound<'_, PyAny>>,
+        chunk: u64,
+    ) -> PyResult<(u64, Option<usize>)> {
+        let stops = conditions.iter().map(stop_condition).collect::<PyResult<Vec<_>>>()?;
+        let chunk = chunk.max(1);
+        let mut taken = 0;
+        loop {
+            let n = (max_steps - taken).min(chunk);
+            let world = &mut self.inner;
+            let out = py.detach(|| world.run_until(n, &stops)).map_err(py_err)?;
+            taken += out.steps;
+            if out.stopped_by.is_some() || taken == max_steps {
+                return Ok((taken, out.stopped_by));
+            }
+            py.check_signals()?;
+        }
+    }
+
+    /// Drive a plane wall by the piston servo (speed [m/s], target force [N], window [steps]).
+    fn set_wall_servo(&mut self, id: usize, speed: f64, target_force: f64, window: u32) -> PyResult<()> {
+        let servo = PistonServo::new(speed, target_force, window).map_err(py_err)?;
+        self.inner.set_wall_servo(id, servo).map_err(py_err)
+    }
+
+    /// Remove a wall's servo.
+    fn clear_wall_servo(&mut self, id: usize) -> PyResult<()> {
+        self.inner.clear_wall_servo(id).map_err(py_err).map(|_| ())
+    }
+
+    /// The servo state of a wall as a dict, or None.
+    fn servo_state<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let w = self.inner.wall(id).map_err(py_err)?;
+        let Some(s) = &w.servo else { return Ok(None) };
+        let d = PyDict::new(py);
+        let phase = match s.phase {
+            ServoPhase::Loading => "loading",
+            ServoPhase::Unloading => "unloading",
+            ServoPhase::Done => "done",
+        };
+        d.set_item("phase", phase)?;
+        d.set_item("mean_force", s.mean_force)?;
+        d.set_item("peak_mean_force", s.peak_mean_force)?;
+        d.set_item("travel_at_peak", s.travel_at_peak)?;
+        d.set_item("travel", s.travel)?;
+        d.set_item("target_force", s.target_force)?;
+        d.set_item("speed", s.speed)?;
+        d.set_item("window", s.window)?;
+        Ok(Some(d))
+    }
+
+    /// Opaque protocol state saved with every checkpoint.
+    #[getter]
+    fn get_user_state(&self) -> String {
+        self.inner.user_state.clone()
+    }
+    #[setter]
+    fn set_user_state(&mut self, value: String) {
+        self.inner.user_state = value;
+    }
+
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let p = self.inner.particles();
         to_array3(py, &p.in_tag_order(&p.x))
@@ -349,6 +419,25 @@ impl PyWorld {
     fn reset_counters(&mut self) {
         self.inner.counters = Default::default();
     }
+}
+
+fn stop_condition(c: &Bound<'_, PyAny>) -> PyResult<StopCondition> {
+    let kind: String = c.get_item(0)?.extract()?;
+    Ok(match kind.as_str() {
+        "at_rest" => {
+            StopCondition::AtRest { ke_per_particle: c.get_item(1)?.extract()?, max_speed: c.get_item(2)?.extract()? }
+        }
+        "servo_done" => StopCondition::ServoDone(c.get_item(1)?.extract()?),
+        "wall_touched" => StopCondition::WallTouched(c.get_item(1)?.extract()?),
+        "wall_at_or_below" => {
+            StopCondition::WallAtOrBelow { wall: c.get_item(1)?.extract()?, z: c.get_item(2)?.extract()? }
+        }
+        other => {
+            return Err(ConfigError::new_err(format!(
+                "unknown stop condition '{other}' (at_rest, servo_done, wall_touched, wall_at_or_below)"
+            )))
+        }
+    })
 }
 
 /// Normal force along a prescribed overlap path (see `indentdem.contact.PashaNormal.trace`).

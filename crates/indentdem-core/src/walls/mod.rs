@@ -10,6 +10,9 @@ use crate::materials::{ContactParams, WallMaterial};
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
+pub mod servo;
+pub use servo::{PistonServo, ServoPhase};
+
 /// Geometry of a wall.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum WallShape {
@@ -142,6 +145,8 @@ pub struct Wall {
     pub velocity: Vec3,
     /// Whether the wall interacts with particles.
     pub enabled: bool,
+    /// Force-controlled drive; when present it sets `velocity` every step.
+    pub servo: Option<PistonServo>,
     /// Load of the last step.
     pub load: WallLoad,
     /// Resolved contact parameters, one per particle material.
@@ -158,5 +163,14 @@ impl Wall {
     /// Contact candidates of the current neighbour list.
     pub fn contacts(&self) -> &[WallContact] {
         &self.contacts
+    }
+
+    /// Compressive force on the wall [N]: the component of its load against its normal
+    /// (positive when particles push on it; planes only, zero for other shapes).
+    pub fn normal_force(&self) -> f64 {
+        match self.shape {
+            WallShape::Plane { normal, .. } => -self.load.force.dot(normal),
+            _ => 0.0,
+        }
     }
 }

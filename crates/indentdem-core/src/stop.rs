@@ -1,0 +1,141 @@
+//! Stop conditions evaluated every step ([`World::run_until`]), and the wall drives.
+//!
+//! A protocol stage ends at an event (the bed is at rest, the piston has unloaded, the
+//! indenter touches the bed or reaches a depth). Testing the event after every step, in
+//! the engine, makes a stage end exactly there, whatever the chunks in which a caller
+//! advances the run; all state the events depend on lives in the [`World`] and is
+//! checkpointed.
+
+use crate::error::{require_finite, require_positive, Error, Result};
+use crate::walls::{PistonServo, ServoPhase, WallShape};
+use crate::world::{WallId, World};
+
+/// An event that ends [`World::run_until`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopCondition {
+    /// Kinetic energy per particle (translation + rotation) below `ke_per_particle` [J]
+    /// and the largest particle speed below `max_speed` [m/s].
+    AtRest {
+        /// Threshold of the mean kinetic energy per particle [J].
+        ke_per_particle: f64,
+        /// Threshold of the largest speed [m/s].
+        max_speed: f64,
+    },
+    /// The servo of this wall has finished ([`ServoPhase::Done`]).
+    ServoDone(WallId),
+    /// This wall has at least one contact record (its first touch).
+    WallTouched(WallId),
+    /// The z of this wall's reference point is at or below `z` [m].
+    WallAtOrBelow {
+        /// The wall.
+        wall: WallId,
+        /// Height [m].
+        z: f64,
+    },
+}
+
+/// How [`World::run_until`] ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunOutcome {
+    /// Steps taken in this call.
+    pub steps: u64,
+    /// Index (in the slice passed) of the first condition met, or `None` when the step
+    /// budget ran out first.
+    pub stopped_by: Option<usize>,
+}
+
+impl World {
+    /// Check that a condition refers to existing walls and has sensible thresholds.
+    pub fn validate_stop(&self, c: &StopCondition) -> Result<()> {
+        match *c {
+            StopCondition::AtRest { ke_per_particle, max_speed } => {
+                require_positive("at_rest.ke_per_particle", ke_per_particle, "J")?;
+                require_positive("at_rest.max_speed", max_speed, "m/s")
+            }
+            StopCondition::ServoDone(w) => {
+                if self.wall(w)?.servo.is_none() {
+                    return Err(Error::invalid("servo_done.wall", w, "must be a wall with a servo drive"));
+                }
+                Ok(())
+            }
+            StopCondition::WallTouched(w) => self.wall(w).map(|_| ()),
+            StopCondition::WallAtOrBelow { wall, z } => {
+                self.wall(wall)?;
+                require_finite("wall_at_or_below.z", z)
+            }
+        }
+    }
+
+    /// Whether a condition holds in the current state.
+    pub fn stop_met(&self, c: &StopCondition) -> bool {
+        match *c {
+            StopCondition::AtRest { ke_per_particle, max_speed } => {
+                let n = self.particles.len().max(1) as f64;
+                self.particles.kinetic_energy() / n < ke_per_particle && self.particles.max_speed() < max_speed
+            }
+            StopCondition::ServoDone(w) => self.walls[w].servo.as_ref().is_some_and(|s| s.phase == ServoPhase::Done),
+            StopCondition::WallTouched(w) => self.walls[w].enabled && self.walls[w].load.contacts > 0,
+            StopCondition::WallAtOrBelow { wall, z } => self.walls[wall].shape.reference_point().z <= z,
+        }
+    }
+
+    /// Step until one of `stops` holds (tested before every step, so a condition that
+    /// already holds takes no step) or `max_steps` steps are taken.
+    pub fn run_until(&mut self, max_steps: u64, stops: &[StopCondition]) -> Result<RunOutcome> {
+        for c in stops {
+            self.validate_stop(c)?;
+        }
+        let pool = self.pool.clone();
+        let mut go = || -> Result<RunOutcome> {
+            let mut steps = 0;
+            loop {
+                if let Some(k) = stops.iter().position(|c| self.stop_met(c)) {
+                    return Ok(RunOutcome { steps, stopped_by: Some(k) });
+                }
+                if steps == max_steps {
+                    return Ok(RunOutcome { steps, stopped_by: None });
+                }
+                self.step()?;
+                steps += 1;
+            }
+        };
+        match pool {
+            Some(pool) => pool.install(go),
+            None => go(),
+        }
+    }
+
+    /// Drive a plane wall with a [`PistonServo`] (it sets the wall's velocity from now on).
+    pub fn set_wall_servo(&mut self, id: WallId, servo: PistonServo) -> Result<()> {
+        let w = self.wall(id)?;
+        let WallShape::Plane { normal, .. } = w.shape else {
+            return Err(Error::invalid(format!("wall '{}'", w.name), "servo", "a servo drives plane walls only"));
+        };
+        let v = normal * servo.normal_speed();
+        let w = &mut self.walls[id];
+        w.velocity = v;
+        w.servo = Some(servo);
+        Ok(())
+    }
+
+    /// Remove a wall's servo (the wall keeps its last velocity).
+    pub fn clear_wall_servo(&mut self, id: WallId) -> Result<Option<PistonServo>> {
+        self.wall(id)?;
+        Ok(self.walls[id].servo.take())
+    }
+
+    /// End of a step: feed each servo its wall's compressive force and set the velocity of
+    /// the next step.
+    pub(crate) fn update_servos(&mut self) {
+        let dt = self.cfg.dt;
+        for w in &mut self.walls {
+            let force = w.normal_force();
+            let WallShape::Plane { normal, .. } = w.shape else { continue };
+            if let Some(servo) = &mut w.servo {
+                let moved = w.velocity.dot(normal) * dt;
+                servo.update(force, moved);
+                w.velocity = normal * servo.normal_speed();
+            }
+        }
+    }
+}
