@@ -33,7 +33,7 @@ Positive = Field(gt=0, allow_inf_nan=False)
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
 
 class SizeDistributionConfig(_Model):
@@ -147,8 +147,8 @@ class IndentConfig(_Model):
     max_h_over_r: float = Field(gt=0, lt=1, description="final dimensionless penetration h/r_i, in (0, 1)")
     start_gap_m: float = Field(gt=0, description="initial gap between the indenter and the bed [m]")
     sample_every_h_over_r: float = Field(gt=0, description="sampling interval in h/r_i")
-    window_h_over_r: tuple[float, float] = Field(description="statistics window [lo, hi] in h/r_i")
-    bin_size_m: tuple[float, float, float] = Field(description="stress bin edges (x, y, z) [m]")
+    window_h_over_r: list[float] = Field(min_length=2, max_length=2, description="statistics window [lo, hi] in h/r_i")
+    bin_size_m: list[float] = Field(min_length=3, max_length=3, description="stress bin edges (x, y, z) [m]")
 
     @model_validator(mode="after")
     def _check(self) -> IndentConfig:
@@ -346,10 +346,7 @@ def load_config(
         data = _merge(data, parse_toml(preset_text(preset), source))
     if path is not None:
         p = Path(path)
-        try:
-            text = p.read_text()
-        except OSError as e:
-            raise ConfigError(f"cannot read configuration file {p}: {e.strerror}") from None
+        text = _read(p)
         source = str(p)
         user = parse_toml(text, source)
         data = _merge(data, user)
@@ -363,11 +360,16 @@ def load_config(
 def load_resolved(path: str | Path) -> StudyConfig:
     """A resolved configuration as written to a results folder (no preset merged)."""
     p = Path(path)
+    return validate(parse_toml(_read(p), str(p)), str(p))
+
+
+def _read(p: Path) -> str:
     try:
-        text = p.read_text()
+        return p.read_text(encoding="utf-8")
     except OSError as e:
-        raise ConfigError(f"cannot read configuration file {p}: {e.strerror}") from None
-    return validate(parse_toml(text, str(p)), str(p))
+        raise ConfigError(f"cannot read configuration file {p}: {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{p}: not a UTF-8 text file (byte {e.start}); TOML files must be UTF-8") from None
 
 
 def differences(a: StudyConfig, b: StudyConfig) -> list[str]:

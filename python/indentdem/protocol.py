@@ -238,7 +238,8 @@ def prepare_bed(cfg: StudyConfig, bed_dir: str | Path, *, threads: int = 0) -> d
         def report() -> dict:
             s = sim.servo(piston)
             return {"stage": f"consolidate ({s['phase']})", "piston_stress_Pa": s["mean_force"] / area,
-                    "fraction": min(1.0, s["mean_force"] / s["target_force"]) if s["phase"] == "loading" else None}
+                    "fraction": min(1.0, max(0.0, s["mean_force"] / s["target_force"]))
+                    if s["phase"] == "loading" else None}
 
         _, hit = drv.advance([("servo_done", piston)], bound - (sim.step_count - st["stage_start_step"]), report)
         s = sim.servo(piston)
