@@ -365,3 +365,12 @@ def test_any_leaf_replaced_by_any_value_validates_or_raises_config_error(path, v
     else:
         assert isinstance(cfg, StudyConfig)
         assert all(math.isfinite(x) for x in cfg.indent.gamma_star)
+
+
+def test_configuration_reference_in_docs_is_generated_from_the_schema():
+    from pathlib import Path
+
+    from indentdem.config import reference_markdown
+
+    doc = Path(__file__).resolve().parents[2] / "docs" / "configuration.md"
+    assert doc.read_text() == reference_markdown(), "regenerate: python -m indentdem.config > docs/configuration.md"

@@ -109,7 +109,11 @@ impl World {
     pub fn set_wall_servo(&mut self, id: WallId, servo: PistonServo) -> Result<()> {
         let w = self.wall(id)?;
         let WallShape::Plane { normal, .. } = w.shape else {
-            return Err(Error::invalid(format!("wall '{}'", w.name), "servo", "a servo drives plane walls only"));
+            return Err(Error::invalid(
+                format!("servo of wall '{}'", w.name),
+                "a non-plane wall",
+                "a servo drives plane walls only",
+            ));
         };
         let v = normal * servo.normal_speed();
         let w = &mut self.walls[id];

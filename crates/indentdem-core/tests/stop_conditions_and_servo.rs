@@ -252,10 +252,18 @@ fn piston_servo_loads_to_the_target_then_unloads_and_stops() {
     assert_eq!(wall.normal_force(), 0.0, "no load at the end");
     // It moved into the bed (past the 2 µm gaps, 8 µm in all) and back out.
     assert!(s.travel_at_peak > 8e-6, "travel at peak {:e}", s.travel_at_peak);
-    assert!(s.travel < s.travel_at_peak, "it moved back");
+    // Unloading ends only after a whole window without load: at least WINDOW steps back.
+    let back = s.travel_at_peak - s.travel;
+    assert!(back >= 0.999 * WINDOW as f64 * SERVO_SPEED * DT, "moved back only {back:e} m");
     let z = piston_z(&w, piston);
     assert!((z0 - z - s.travel).abs() < 1e-12, "travel {:e} vs displacement {:e}", s.travel, z0 - z);
     assert!(z > z0 - s.travel_at_peak);
+    // ServoDone stopped the run at the first step at which the servo was done.
+    let (mut twin, _) = servo_bed();
+    twin.run(out.steps - 1).unwrap();
+    assert_eq!(servo_of(&twin, piston).phase, ServoPhase::Unloading, "ServoDone stopped late");
+    twin.step().unwrap();
+    assert_eq!(twin.state_digest(), w.state_digest());
     // Done is final: the piston stays where it is.
     w.run(200).unwrap();
     assert_eq!(piston_z(&w, piston), z);
@@ -341,11 +349,9 @@ fn invalid_conditions_and_servo_parameters_are_refused_naming_the_field() {
     // ServoDone on a wall without a servo (even after a condition that already holds).
     assert_invalid(w.run_until(10, &[at_rest, StopCondition::ServoDone(0)]), "servo_done.wall");
     // A wall that does not exist.
-    for c in [
-        StopCondition::ServoDone(7),
-        StopCondition::WallTouched(7),
-        StopCondition::WallAtOrBelow { wall: 7, z: 0.0 },
-    ] {
+    for c in
+        [StopCondition::ServoDone(7), StopCondition::WallTouched(7), StopCondition::WallAtOrBelow { wall: 7, z: 0.0 }]
+    {
         match w.run_until(10, &[c]) {
             Err(e @ Error::NoSuchWall(7)) => assert!(e.to_string().contains("wall"), "{e}"),
             other => panic!("{c:?}: expected NoSuchWall(7), got {other:?}"),
@@ -383,38 +389,4 @@ fn invalid_conditions_and_servo_parameters_are_refused_naming_the_field() {
     // The base plane does take a servo, and ServoDone on it is then valid.
     w.set_wall_servo(0, servo).unwrap();
     assert_eq!(w.run_until(0, &[StopCondition::ServoDone(0)]).unwrap(), RunOutcome { steps: 0, stopped_by: None });
-}
-
-#[test]
-fn zz_trace() {
-    let (mut w, piston) = servo_bed();
-    let mut w2 = {
-        // same bed, wall restitution 1 on the piston
-        let (w0, _) = servo_bed();
-        let _ = w0;
-        let (mut b, p) = servo_bed();
-        let shape = b.wall(p).unwrap().shape;
-        b.set_wall_enabled(p, false).unwrap();
-        let m = indentdem_core::materials::WallMaterial { restitution: 1.0, ..paper_wall_material() };
-        let id = b.add_wall("piston2", shape, m, true).unwrap();
-        b.set_wall_servo(id, PistonServo::new(SERVO_SPEED, TARGET_FORCE, WINDOW).unwrap()).unwrap();
-        b.clear_wall_servo(p).unwrap();
-        b.set_wall_velocity(p, Vec3::ZERO).unwrap();
-        b
-    };
-    for (name, w, piston) in [("e=0.3", &mut w, piston), ("e=1", &mut w2, 3)] {
-        let mut last = ServoPhase::Loading;
-        let mut switched = None;
-        for k in 0..8000u64 {
-            w.step().unwrap();
-            let s = servo_of(w, piston);
-            let f = w.wall(piston).unwrap().normal_force();
-            if s.phase != last { switched = Some(k); }
-            if switched.is_some_and(|k0| k - k0 < 40) || s.phase == ServoPhase::Done && last != ServoPhase::Done {
-                println!("{name} {k} f={f:.5} mean={:.5} phase={:?} contacts={}", s.mean_force, s.phase, w.wall(piston).unwrap().load.contacts);
-            }
-            last = s.phase;
-            if s.phase == ServoPhase::Done { println!("{name} peak {} travel {} {}", s.peak_mean_force, s.travel_at_peak, s.travel); break; }
-        }
-    }
 }
