@@ -187,7 +187,7 @@ def indent(bed, speed, zeta, threads):
     cfg = study.cfg
     zeta = cfg.indent.zeta if zeta is None else zeta
     gamma_star = speed / cfg.indenter_radius * math.sqrt(cfg.reference_diameter / 9.81)
-    spec = RunSpec(f"single_v{speed:g}_zeta{zeta:g}", gamma_star, zeta)
+    spec = RunSpec(f"single_v{speed:g}_zeta{zeta:g}", gamma_star, zeta, speed)
     from indentdem.progress import Monitor
 
     with Monitor(study.out / "runs" / spec.run_id):

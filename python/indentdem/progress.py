@@ -132,5 +132,5 @@ class Monitor:
                         tasks[label] = bars.add_task(label, total=1.0, info="")
                     frac = p.get("fraction")
                     bars.update(tasks[label], completed=frac if frac is not None else 0.0,
-                                description=f"{label} [{p.get('stage')}]",
+                                description=f"{label} ({p.get('stage')})",
                                 info=describe(p).split(": ", 1)[-1])

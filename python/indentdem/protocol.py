@@ -303,9 +303,11 @@ class RunSpec:
     run_id: str
     gamma_star: float
     zeta: float
+    #: An exact speed [m/s] (a run asked for by speed); otherwise it follows from γ*.
+    speed_m_s: float | None = None
 
     def speed(self, cfg: StudyConfig) -> float:
-        return cfg.speed_of(self.gamma_star, G)
+        return self.speed_m_s if self.speed_m_s is not None else cfg.speed_of(self.gamma_star, G)
 
 
 def indenter_start_height(sim: Simulation, r_i: float, gap: float) -> float:

@@ -217,3 +217,19 @@ def test_resume_refuses_a_different_configuration(study: Study, tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert "seed: 1 -> 99" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_sigterm_to_the_main_process_checkpoints_the_workers_and_resumes_to_the_same_summary(study: Study,
+                                                                                             tmp_path):
+    """What a batch scheduler does: SIGTERM to the job's main process only."""
+    out = tmp_path / "sigterm"
+    p = _start(out, "--jobs", "2")
+    deadline = time.monotonic() + 60
+    while not (out / "runs").exists() and time.monotonic() < deadline:  # wait for the sweep to start
+        time.sleep(0.05)
+    time.sleep(0.3)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err.decode()
+    _resume(out)
+    assert physics_columns(read_csv(out / "summary.csv")) == physics_columns(read_csv(study.out / "summary.csv"))

@@ -1,0 +1,69 @@
+"""`indentdem prepare`, `indentdem indent` and the progress display."""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+import time
+
+from indentdem.progress import Monitor, ProgressFile
+
+CLI = [sys.executable, "-m", "indentdem.cli"]
+
+
+def test_prepare_then_one_indent_run_then_resume_the_sweep_on_that_bed(tmp_path):
+    out = tmp_path / "bed"
+    r = subprocess.run([*CLI, "prepare", "--preset", "smoke", "--out", str(out)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    bed = json.loads(r.stdout)
+    assert bed["particles"] == 300 and (out / "bed" / "bed.ckpt").is_file()
+    r = subprocess.run([*CLI, "indent", "--bed", str(out), "--speed", "0.3"], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    run = json.loads(r.stdout)
+    assert run["speed_m_s"] == 0.3 and run["zeta"] == 0.5
+    assert (out / "runs" / run["run_id"] / "timeseries.csv").is_file()
+    r = subprocess.run([*CLI, "run", "--resume", str(out), "--jobs", "1"], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert (out / "summary.csv").read_text().count("\n") == 1 + 3  # header + the plan's three runs
+    assert "00_gstar0.5_zeta0.5" in r.stdout  # the summary table
+
+
+def test_indent_without_a_prepared_bed_says_what_to_do(tmp_path):
+    r = subprocess.run([*CLI, "indent", "--bed", str(tmp_path), "--speed", "0.3"], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2 and "holds no study" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_new_study_refuses_a_folder_that_holds_one(tmp_path):
+    (tmp_path / "config.toml").write_text("name = 'x'\n")
+    r = subprocess.run([*CLI, "run", "--preset", "smoke", "--out", str(tmp_path)], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2 and "--resume" in r.stderr
+
+
+def test_heartbeat_lines_name_stage_time_rate_and_eta(tmp_path):
+    p = ProgressFile(tmp_path / "runs" / "a" / "progress.json", "a", every=0.0)
+    p.update(stage="indent", steps=0, t_s=0.0, fraction=0.0, h_over_r=0.0)
+    time.sleep(0.05)
+    p.update(stage="indent", steps=1000, t_s=1e-3, fraction=0.5, h_over_r=0.125)
+    ProgressFile(tmp_path / "runs" / "b" / "progress.json", "b").update(
+        stage="done", steps=1, t_s=0.0, finished=True, force=True)
+    log = io.StringIO()
+    with Monitor(tmp_path, live=False, heartbeat_s=0.1, stream=log):
+        time.sleep(0.35)
+    lines = log.getvalue().splitlines()
+    assert lines and all("a: indent" in line for line in lines)  # finished runs are not shown
+    assert "h/r_i = 0.125" in lines[0] and "steps/s" in lines[0] and "50 %" in lines[0] and "ETA 0:00:00" in lines[0]
+
+
+def test_live_display_renders_on_a_terminal_like_stream(tmp_path):
+    ProgressFile(tmp_path / "bed" / "progress.json", "bed").update(stage="settle", steps=5, t_s=1e-3, force=True)
+    out = io.StringIO()
+    with Monitor(tmp_path, live=True, stream=out):
+        time.sleep(1.2)
+    assert "bed (settle)" in out.getvalue()
