@@ -133,6 +133,23 @@ def run(preset, config_file, sets, out, resume, jobs, threads, dask_address):
         rows = study.run(jobs=jobs, threads=threads, executor=executor)
     _print_summary(rows)
     click.echo(f"summary: {study.out / 'summary.csv'}", err=True)
+    _report(study.out)
+
+
+def _report(out: Path) -> None:
+    from indentdem.report import build
+
+    t0 = time.perf_counter()
+    path = build(out)
+    click.echo(f"report: {path} (figures in {out / 'figures'}; built in {time.perf_counter() - t0:.1f} s)", err=True)
+
+
+@main.command()
+@click.argument("results", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@handled
+def report(results):
+    """Rebuild the figures and report.html of a finished results folder (no simulation)."""
+    _report(results)
 
 
 def _dask_executor(address: str):

@@ -205,6 +205,12 @@ class OutputConfig(_Model):
     """Outputs and checkpoints."""
 
     checkpoint_interval_s: float = Field(gt=0, description="wall-clock seconds between checkpoints of a stage or run")
+    vtk_stages: bool = Field(default=True, description="ParaView snapshot of the bed at the end of every stage (bed/vtk/)")
+    vtk_every_h_over_r: float = Field(default=0.05, gt=0, description="ParaView snapshot interval in h/r_i during chosen runs")
+    vtk_runs_gamma_star: list[float] = Field(
+        default_factory=list,
+        description="runs (by γ*, at the sweep's ζ) that get snapshots during indentation (runs/<id>/vtk/)"
+    )
 
 
 class StudyConfig(_Model):

@@ -30,6 +30,7 @@ from indentdem.io import atomic
 from indentdem.measure import deviatoric, hardness, hydrostatic, principal_stresses, window_stats
 from indentdem.progress import PROGRESS_FILE, ProgressFile
 from indentdem.simulation import Simulation
+from indentdem.snapshots import write_collection, write_snapshot
 
 G = 9.81  # m/s², along −z (SPEC)
 BASE, DIE = 0, 1  # wall ids of the prepared bed
@@ -188,6 +189,17 @@ def _settle_to_rest(drv: Driver, cfg: StudyConfig, stage: str) -> None:
         )
 
 
+def _stage_snapshot(cfg: StudyConfig, sim: Simulation, st: dict, bed_dir: Path, stage: str) -> None:
+    """ParaView files of the bed at the end of ``stage`` (if configured), and the collection."""
+    if not cfg.output.vtk_stages:
+        return
+    folder = bed_dir / "vtk"
+    entries = [e for e in st.setdefault("vtk", []) if not e[2].startswith(f"{stage}_")]
+    entries += write_snapshot(sim, folder, stage, _die_radius(cfg))
+    st["vtk"] = entries
+    write_collection(folder, "bed", entries)
+
+
 def _begin(st: dict, sim: Simulation, stage: str, **extra) -> None:
     st.update(stage=stage, stage_start_step=sim.step_count, stage_start_time_s=sim.time, **extra)
 
@@ -217,6 +229,7 @@ def prepare_bed(cfg: StudyConfig, bed_dir: str | Path, *, threads: int = 0) -> d
     if st["stage"] == "settle":
         _settle_to_rest(drv, cfg, "settle")
         rep["settle"] = {**_stage_numbers(drv, sim), **bed_summary(sim, cfg)}
+        _stage_snapshot(cfg, sim, st, bed_dir, "settle")
         if cfg.consolidate.enabled:
             sim.dt = cfg.consolidate.zeta * sim.critical_time_step()
             z0 = top_of_bed(sim) + cfg.consolidate.start_gap_m
@@ -255,6 +268,7 @@ def prepare_bed(cfg: StudyConfig, bed_dir: str | Path, *, threads: int = 0) -> d
             "piston_final_force_N": float(sim.wall(piston).force[2]),
             "window_steps": s["window"],
         }
+        _stage_snapshot(cfg, sim, st, bed_dir, "consolidate")
         sim.clear_servo(piston)
         sim.set_wall_velocity(piston, (0, 0, 0))
         sim.set_wall_enabled(piston, False)  # removed
@@ -265,6 +279,7 @@ def prepare_bed(cfg: StudyConfig, bed_dir: str | Path, *, threads: int = 0) -> d
     if st["stage"] == "relax":
         _settle_to_rest(drv, cfg, "relax")
         rep["relax"] = _stage_numbers(drv, sim)
+        _stage_snapshot(cfg, sim, st, bed_dir, "relax")
         _begin(st, sim, "done", wall_s=0.0)
 
     summary = bed_summary(sim, cfg)
@@ -348,6 +363,15 @@ def read_run(run_dir: str | Path) -> dict:
         raise StudyError(f"cannot read the result of run {Path(run_dir).name} ({path}): {e}") from None
 
 
+def _vtk_every(cfg: StudyConfig, spec: RunSpec) -> int:
+    """Samples between ParaView snapshots of this run (0: none)."""
+    chosen = spec.speed_m_s is None and spec.zeta == cfg.indent.zeta and any(
+        math.isclose(spec.gamma_star, g) for g in cfg.output.vtk_runs_gamma_star)
+    if not chosen:
+        return 0
+    return max(1, round(cfg.output.vtk_every_h_over_r / cfg.indent.sample_every_h_over_r))
+
+
 def run_indentation(cfg: StudyConfig, spec: RunSpec, bed_dir: str | Path, run_dir: str | Path, *,
                     threads: int = 0) -> dict:
     """Stage 4 for one speed and ζ (or continue it from ``run.ckpt``). Returns ``run.json``'s content."""
@@ -376,6 +400,7 @@ def run_indentation(cfg: StudyConfig, spec: RunSpec, bed_dir: str | Path, run_di
     h_max = cfg.indent.max_h_over_r * r_i
     n_samples = int(math.floor(cfg.indent.max_h_over_r / cfg.indent.sample_every_h_over_r + 1e-9))
     travel_total = cfg.indent.start_gap_m + h_max
+    vtk_every = _vtk_every(cfg, spec)
 
     def report() -> dict:
         z = float(sim.wall(ind).point[2])
@@ -403,6 +428,10 @@ def run_indentation(cfg: StudyConfig, spec: RunSpec, bed_dir: str | Path, run_di
                 raise StudyError(f"{spec.run_id}: the indenter did not reach h/r_i = {k * dh / r_i:.4f} "
                                  f"within {bound} steps (is it moving?)")
         st["samples"].append(sample(sim, cfg, ind, st["z_contact_m"]))
+        if vtk_every and (k % vtk_every == 0 or k == n_samples):
+            entries = st.setdefault("vtk", [])
+            entries += write_snapshot(sim, run_dir / "vtk", f"h{k:04d}", _die_radius(cfg))
+            write_collection(run_dir / "vtk", spec.run_id, entries)
         st["next_k"] = k + 1
     st["phase"] = "done"
 

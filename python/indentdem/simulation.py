@@ -388,6 +388,10 @@ class Simulation:
         [N] force on ``id_i``."""
         return dict(self._w.contacts())
 
+    def contacts_per_particle(self) -> np.ndarray:
+        """(N,) uint32: contact records of each particle, with particles and enabled walls."""
+        return self._w.contacts_per_particle()
+
     @property
     def contact_count(self) -> int:
         """Particle–particle contact records."""

@@ -29,7 +29,7 @@ def test_prepare_then_one_indent_run_then_resume_the_sweep_on_that_bed(tmp_path)
     r = subprocess.run([*CLI, "run", "--resume", str(out), "--jobs", "1"], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 0, r.stderr
-    assert (out / "summary.csv").read_text().count("\n") == 1 + 3  # header + the plan's three runs
+    assert (out / "summary.csv").read_text().count("\n") == 1 + 4  # header + the plan's four runs
     assert "00_gstar0.5_zeta0.5" in r.stdout  # the summary table
 
 

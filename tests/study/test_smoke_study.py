@@ -177,6 +177,13 @@ def _start(out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
 
 
+def _wait_for(path: Path, timeout: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not path.exists():
+        assert time.monotonic() < deadline, f"{path} never appeared"
+        time.sleep(0.05)
+
+
 def _resume(out: Path) -> None:
     r = subprocess.run([*CLI, "run", "--resume", str(out), "--jobs", "2"], capture_output=True, text=True,
                        timeout=300)
@@ -186,7 +193,8 @@ def _resume(out: Path) -> None:
 def test_study_interrupted_by_sigint_resumes_to_the_same_summary(study: Study, tmp_path):
     out = tmp_path / "sigint"
     p = _start(out, "--jobs", "1")
-    time.sleep(3.0)  # inside the bed's preparation (it takes about 5 s)
+    _wait_for(out / "bed" / "progress.json")  # the bed's preparation has begun (it takes about 5 s)
+    time.sleep(1.0)
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err.decode()
@@ -224,9 +232,7 @@ def test_sigterm_to_the_main_process_checkpoints_the_workers_and_resumes_to_the_
     """What a batch scheduler does: SIGTERM to the job's main process only."""
     out = tmp_path / "sigterm"
     p = _start(out, "--jobs", "2")
-    deadline = time.monotonic() + 60
-    while not (out / "runs").exists() and time.monotonic() < deadline:  # wait for the sweep to start
-        time.sleep(0.05)
+    _wait_for(out / "runs")  # the sweep has begun
     time.sleep(0.3)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)

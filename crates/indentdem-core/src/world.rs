@@ -300,6 +300,22 @@ impl World {
         self.walls.iter().filter(|w| w.enabled).map(|w| w.contacts.iter().filter(|c| c.active).count()).sum()
     }
 
+    /// Contact records of each particle (with particles and enabled walls), in id order.
+    pub fn contacts_per_particle(&self) -> Vec<u32> {
+        let p = &self.particles;
+        let mut by_slot = vec![0u32; p.len()];
+        for pair in self.pairs.pairs.iter().filter(|c| c.active) {
+            by_slot[pair.i as usize] += 1;
+            by_slot[pair.j as usize] += 1;
+        }
+        for w in self.walls.iter().filter(|w| w.enabled) {
+            for c in w.contacts.iter().filter(|c| c.active) {
+                by_slot[c.slot as usize] += 1;
+            }
+        }
+        p.in_tag_order(&by_slot)
+    }
+
     /// Set velocities [m/s] and optionally angular velocities [rad/s], rows in id order.
     pub fn set_velocities(&mut self, v: &[Vec3], w: &[Vec3]) -> Result<()> {
         let n = self.particles.len();

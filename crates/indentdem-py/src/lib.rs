@@ -333,6 +333,10 @@ impl PyWorld {
         Ok(d)
     }
 
+    fn contacts_per_particle<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+        PyArray1::from_vec(py, self.inner.contacts_per_particle())
+    }
+
     fn set_velocities(&mut self, v: PyReadonlyArray2<'_, f64>, w: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<()> {
         let v = rows3("velocities", Some(v))?;
         let w = rows3("angular_velocities", w)?;
