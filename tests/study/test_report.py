@@ -86,3 +86,14 @@ def test_paraview_files_parse_and_hold_every_particle(results):
     run = ET.parse(results / "runs" / spec.run_id / "vtk" / f"{spec.run_id}.pvd").getroot()
     times = [float(d.get("timestep")) for d in run.iter("DataSet")]
     assert len(times) >= 4 and times == sorted(times)
+
+
+def test_the_custom_protocol_example_runs_on_the_smoke_preset(tmp_path):
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "examples" / "flat_punch.py"
+    r = subprocess.run([sys.executable, str(script), "--preset", "smoke", "--out", str(tmp_path / "punch")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert lines[0].startswith("depth_m") and len(lines) == 6
