@@ -17,8 +17,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from typing import Annotated
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from indentdem.errors import ConfigError
 from indentdem.materials import Interaction, SizeDistribution, WallMaterial
@@ -29,7 +32,19 @@ FREQUENCY_SUM_TOLERANCE_PERCENT = 1.0
 #: Largest time-step factor ζ accepted (the paper's Eq 12 uses ζ ≤ 1).
 ZETA_LIMIT = 1.0
 
-Positive = Field(gt=0, allow_inf_nan=False)
+
+
+def _stable_zeta(z: float) -> float:
+    if not z <= ZETA_LIMIT:
+        raise ValueError(
+            f"ζ = {z:g} is above the stability limit ζ <= {ZETA_LIMIT:g} (Δt = ζ·sqrt(m*/k*), paper Eqs 12–15; "
+            "larger steps make the stiffest contacts unstable)"
+        )
+    return z
+
+
+#: A time-step factor: in (0, ZETA_LIMIT].
+Zeta = Annotated[float, Field(gt=0), AfterValidator(_stable_zeta)]
 
 
 class _Model(BaseModel):
@@ -119,6 +134,7 @@ class DieConfig(_Model):
     """The die: a vertical cylinder with a flat base at z = 0."""
 
     diameter_m: float = Field(gt=0, description="inner diameter of the die [m]")
+    height_m: float = Field(default=0.1, gt=0, description="height of the die [m]; the generated column must fit")
 
 
 class GenerateConfig(_Model):
@@ -130,7 +146,7 @@ class GenerateConfig(_Model):
 class SettleConfig(_Model):
     """Stage 2: settling under gravity until at rest (also used for the relaxation after consolidation)."""
 
-    zeta: float = Field(gt=0, le=ZETA_LIMIT, description="time-step factor ζ (Δt = ζ·sqrt(m*/k*)) while settling")
+    zeta: Zeta = Field(description="time-step factor ζ (Δt = ζ·sqrt(m*/k*)) while settling, in (0, 1]")
     ke_per_particle_J: float = Field(gt=0, description="at rest: kinetic energy per particle below this [J]")
     max_speed_m_s: float = Field(gt=0, description="at rest: largest particle speed below this [m/s]")
     max_time_s: float = Field(gt=0, description="give up (error) if not at rest after this simulated time [s]")
@@ -144,7 +160,7 @@ class ConsolidateConfig(_Model):
     target_stress_Pa: float = Field(gt=0, description="mean vertical stress on the piston that ends loading [Pa]")
     window_s: float = Field(gt=0, description="averaging window of the piston force [s]")
     start_gap_m: float = Field(gt=0, description="initial gap between the piston and the highest particle [m]")
-    zeta: float = Field(gt=0, le=ZETA_LIMIT, description="time-step factor ζ during consolidation and relaxation")
+    zeta: Zeta = Field(description="time-step factor ζ during consolidation and relaxation, in (0, 1]")
 
 
 class IndentConfig(_Model):
@@ -155,7 +171,7 @@ class IndentConfig(_Model):
     reference_diameter_m: float | None = Field(
         default=None, gt=0, description="d_p of γ* = (v/r_i)·sqrt(d_p/g) [m]; default the number-mean diameter"
     )
-    zeta: float = Field(gt=0, le=ZETA_LIMIT, description="time-step factor ζ of the sweep")
+    zeta: Zeta = Field(description="time-step factor ζ of the sweep, in (0, 1]")
     max_h_over_r: float = Field(gt=0, lt=1, description="final dimensionless penetration h/r_i, in (0, 1)")
     start_gap_m: float = Field(gt=0, description="initial gap between the indenter and the bed [m]")
     sample_every_h_over_r: float = Field(gt=0, description="sampling interval in h/r_i")
@@ -185,13 +201,7 @@ class TimestepStudyConfig(_Model):
     """The time-step study (paper Fig 7): extra runs at one rate with other ζ."""
 
     gamma_star: float = Field(gt=0, description="strain rate of the time-step study")
-    zeta: list[float] = Field(description="time-step factors ζ run at that rate (besides the sweep's)")
-
-    @model_validator(mode="after")
-    def _check(self) -> TimestepStudyConfig:
-        if any(not (0 < z <= ZETA_LIMIT) for z in self.zeta):
-            raise ValueError(f"zeta = {self.zeta}: each must be in (0, {ZETA_LIMIT:g}] (the stability limit)")
-        return self
+    zeta: list[Zeta] = Field(description="time-step factors ζ run at that rate (besides the sweep's), each in (0, 1]")
 
 
 class EngineConfig(_Model):
@@ -246,7 +256,41 @@ class StudyConfig(_Model):
         dmax = max(self.particles.size_distribution.diameters_m)
         if dmax >= die / 2:
             raise ValueError(f"particles up to {dmax:g} m do not fit a die of {die:g} m (needs d < die/2)")
+        self._check_wall_speeds()
+        sd = self.particles.size_distribution.to_distribution()
+        volume = self.particles.count * float(np.dot(sd.fractions, np.asarray(sd.diameters) ** 3)) * math.pi / 6
+        phi = self.generate.packing_fraction
+        column = volume / (math.pi * (die / 2 - dmax / 2) ** 2 * phi)
+        if column > self.die.height_m:
+            raise ValueError(
+                f"particles.count = {self.particles.count}: at packing fraction {phi:g} the column would be "
+                f"{column:.4g} m high, more than die.height_m = {self.die.height_m:g} m; use fewer particles, "
+                "a wider or taller die, or a denser column (generate.packing_fraction <= 0.3)"
+            )
         return self
+
+    def _check_wall_speeds(self) -> None:
+        """A wall moving more than half the smallest particle radius per step would pass
+        through particles between two force evaluations."""
+        d_min = min(self.particles.size_distribution.diameters_m)
+        m_min = self.particles.density_kg_m3 * math.pi / 6.0 * d_min**3
+        i = self.interaction
+        k_max = max(i.k_e_N_m, i.k_p_N_m, i.k_t_N_m or 0.0, self.walls.stiffness_N_m)
+        dt0 = math.sqrt(m_min / k_max)  # Δt/ζ, paper Eq 12 with m* = m/2, k* = k/2
+        limit = 0.25 * d_min
+        for g in self.indent.gamma_star:
+            for z in {self.indent.zeta} | ({*self.timestep_study.zeta} if g == self.timestep_study.gamma_star else set()):
+                step = self.speed_of(g) * z * dt0
+                if step > limit:
+                    raise ValueError(
+                        f"indent.gamma_star = {g:g} (v = {self.speed_of(g):.4g} m/s) at ζ = {z:g} moves the indenter "
+                        f"{step:.3g} m per step, more than half the smallest particle radius ({limit:.3g} m): "
+                        "lower the rate or ζ"
+                    )
+        step = self.consolidate.speed_m_s * self.consolidate.zeta * dt0
+        if step > limit:
+            raise ValueError(f"consolidate.speed_m_s = {self.consolidate.speed_m_s:g} moves the piston {step:.3g} m "
+                             f"per step, more than half the smallest particle radius ({limit:.3g} m)")
 
     # ----- derived quantities ---------------------------------------------------------
 
@@ -401,8 +445,16 @@ def _format_errors(err: ValidationError, source: str) -> str:
         else:
             msg = e["msg"].removeprefix("Value error, ")
             value = e.get("input")
-            shown = "" if isinstance(value, dict) else f" = {value!r}"
-            lines.append(f"  {path}{shown}: {msg}")
+            if isinstance(value, dict):
+                # A check across a section's keys: its message starts with the key it names.
+                first = msg.split(" ", 1)[0]
+                known = _known_keys(StudyConfig, (*loc, "x"))
+                if loc and first in known:
+                    lines.append(f"  {path}.{msg}")
+                else:
+                    lines.append(f"  {msg}" if not loc else f"  {path}: {msg}")
+            else:
+                lines.append(f"  {path} = {value!r}: {msg}")
     return f"{source}: invalid configuration:\n" + "\n".join(lines)
 
 

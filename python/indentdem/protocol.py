@@ -64,6 +64,11 @@ class Driver:
         self.sim.save_checkpoint(self.ckpt)
         self._last_save = time.monotonic()
 
+    def maybe_save(self) -> None:
+        """Checkpoint if the interval has passed (call only where no event is pending)."""
+        if time.monotonic() - self._last_save > self.interval_s:
+            self.save()
+
     def advance(self, conditions, max_steps: int, report) -> tuple[int, int | None]:
         """Step until a condition holds or ``max_steps``; ``report()`` gives the progress fields."""
         taken = 0
@@ -77,8 +82,7 @@ class Driver:
                 self.progress.update(steps=self.sim.step_count, t_s=self.sim.time, **report())
                 if hit is not None or taken >= max_steps:
                     return taken, hit
-                if time.monotonic() - self._last_save > self.interval_s:
-                    self.save()
+                self.maybe_save()
         except KeyboardInterrupt:
             # The engine stops only at step boundaries. Unless an event is pending (its
             # sample not yet taken), state and protocol state agree: save them for a resume.
@@ -354,6 +358,16 @@ def sample(sim: Simulation, cfg: StudyConfig, indenter: int, z_contact: float) -
             float(sim.contact_count + sim.wall_contact_count)]
 
 
+def check_bin_fits(cfg: StudyConfig, bed: dict) -> None:
+    """The stress bin must be shallower than the prepared bed (it starts at the bed's surface)."""
+    depth = cfg.indent.bin_size_m[2]
+    if depth >= bed["bed_height_m"]:
+        raise StudyError(
+            f"indent.bin_size_m = {list(cfg.indent.bin_size_m)}: the bin is {depth:g} m deep, not less than the "
+            f"prepared bed's height {bed['bed_height_m']:.4g} m; use a shallower bin or more particles"
+        )
+
+
 def read_run(run_dir: str | Path) -> dict:
     """``run.json`` of a finished run."""
     path = Path(run_dir) / "run.json"
@@ -387,6 +401,7 @@ def run_indentation(cfg: StudyConfig, spec: RunSpec, bed_dir: str | Path, run_di
         sim = Simulation.load(ckpt, threads=threads)
         st = json.loads(sim.user_state)
     else:
+        check_bin_fits(cfg, json.loads((Path(bed_dir) / "bed.json").read_text()))
         sim = Simulation.load(Path(bed_dir) / "bed.ckpt", threads=threads)
         sim.dt = spec.zeta * sim.critical_time_step()
         z0 = indenter_start_height(sim, r_i, cfg.indent.start_gap_m)
@@ -433,6 +448,7 @@ def run_indentation(cfg: StudyConfig, spec: RunSpec, bed_dir: str | Path, run_di
             entries += write_snapshot(sim, run_dir / "vtk", f"h{k:04d}", _die_radius(cfg))
             write_collection(run_dir / "vtk", spec.run_id, entries)
         st["next_k"] = k + 1
+        drv.maybe_save()  # the sample is taken: state and protocol state agree
     st["phase"] = "done"
 
     rows = st["samples"]

@@ -129,6 +129,7 @@ class Study:
         todo = [s for s in specs if not self.finished(s)]
         jobs = min(jobs, max(1, len(todo)))
         bed = self.prepare(threads=threads or 0)  # the bed alone: all cores unless told
+        protocol.check_bin_fits(self.cfg, bed)
         threads = threads or max(1, cores // jobs)
         log(f"bed: {bed['particles']} particles, height {1e3 * bed['bed_height_m']:.2f} mm, packing "
             f"{bed['packing_fraction']:.3f}, base force / weight {bed['base_force_over_weight']:.5f}")
@@ -184,8 +185,8 @@ class Study:
                 "tau_D_mean_Pa": st["tau_D"]["mean_Pa"], "tau_D_std_Pa": st["tau_D"]["std_Pa"],
                 "steps": r["steps"], "wall_s": r["wall_s"],
             })
-        atomic.write_csv(self.out / "summary.csv", SUMMARY_COLUMNS, [[_num(r[c]) for c in SUMMARY_COLUMNS]
-                                                                      for r in rows])
+        rows = [{c: _num(r[c]) for c in SUMMARY_COLUMNS} for r in rows]
+        atomic.write_csv(self.out / "summary.csv", SUMMARY_COLUMNS, [[r[c] for c in SUMMARY_COLUMNS] for r in rows])
         return rows
 
     def _write_study_json(self, bed: dict, wall_s: float, jobs: int, threads: int) -> None:

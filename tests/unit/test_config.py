@@ -192,9 +192,9 @@ BAD_FILES = [
                  id="gamma-zero"),
     pytest.param("[indent]\ngamma_star = [-0.5]\n", "indent.gamma_star", "[-0.5]", "must be > 0",
                  id="gamma-negative"),
-    pytest.param("[indent]\nzeta = 1.5\n", "indent.zeta", "= 1.5", "less than or equal to 1", id="indent-zeta>1"),
-    pytest.param("[settle]\nzeta = 1.01\n", "settle.zeta", "= 1.01", "less than or equal to 1", id="settle-zeta>1"),
-    pytest.param("[timestep_study]\nzeta = [0.1, 2.0]\n", "timestep_study.zeta", "[0.1, 2.0]", r"in \(0, 1\]",
+    pytest.param("[indent]\nzeta = 1.5\n", "indent.zeta", "= 1.5", "stability limit", id="indent-zeta>1"),
+    pytest.param("[settle]\nzeta = 1.01\n", "settle.zeta", "= 1.01", "stability limit", id="settle-zeta>1"),
+    pytest.param("[timestep_study]\nzeta = [0.1, 2.0]\n", "timestep_study.zeta.1", "= 2.0", "stability limit",
                  id="timestep-zeta>1"),
     pytest.param("[indent]\nmax_h_over_r = 0.0\n", "indent.max_h_over_r", "= 0.0", "greater than 0", id="max-h-0"),
     pytest.param("[indent]\nmax_h_over_r = 1.2\n", "indent.max_h_over_r", "= 1.2", "less than 1", id="max-h-1.2"),
@@ -235,7 +235,7 @@ def test_malformed_set_names_the_assignment():
 
 
 def test_bad_set_value_names_key_and_value():
-    with pytest.raises(ConfigError, match=r"with --set.*\n\s*indent\.zeta = 2: .*less than or equal to 1"):
+    with pytest.raises(ConfigError, match=r"with --set.*\n\s*indent\.zeta = 2: .*stability limit ζ <= 1"):
         load_config("paper", None, ["indent.zeta=2"])
 
 
