@@ -72,21 +72,20 @@ class Driver:
     def advance(self, conditions, max_steps: int, report) -> tuple[int, int | None]:
         """Step until a condition holds or ``max_steps``; ``report()`` gives the progress fields."""
         taken = 0
-        pending = False  # an event was met and the caller has not acted on it yet
         try:
             while True:
                 n = min(self.chunk, max_steps - taken)
                 steps, hit = self.sim.run_until(conditions, max_steps=n)
                 taken += steps
-                pending = hit is not None
                 self.progress.update(steps=self.sim.step_count, t_s=self.sim.time, **report())
                 if hit is not None or taken >= max_steps:
                     return taken, hit
                 self.maybe_save()
         except KeyboardInterrupt:
-            # The engine stops only at step boundaries. Unless an event is pending (its
-            # sample not yet taken), state and protocol state agree: save them for a resume.
-            if not pending:
+            # The engine stops only at step boundaries. Save for a resume unless an event is
+            # pending (met but not acted on: the interrupt can arrive just as the engine
+            # returns it), asking the engine itself, which tests without stepping.
+            if self.sim.run_until(conditions, max_steps=0)[1] is None:
                 self.save()
             raise
 

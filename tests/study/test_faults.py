@@ -139,3 +139,32 @@ def test_an_instability_stops_the_run_keeps_its_last_checkpoint_and_a_resume_fin
     monkeypatch.setattr(Simulation, "run_until", real)
     study.run(jobs=1, threads=1, log=lambda m: None)
     assert physics(study.out) == physics(reference)
+
+
+def test_an_interrupt_arriving_as_an_event_is_met_saves_no_inconsistent_checkpoint(reference, tmp_path,
+                                                                                  monkeypatch):
+    """Ctrl-C can land just as the engine returns "the sample depth is reached", before
+    the protocol sees it. A checkpoint saved there would resume with the event already
+    met and no contact forces of a last step (a loaded checkpoint has none), so the bin
+    stress of that sample would read zero. The driver must ask the engine and not save."""
+    study = Study.create(load_config("smoke", sets=("output.checkpoint_interval_s=1e-9",)), tmp_path / "race")
+    real = Simulation.run_until
+    calls = {"n": 0}
+
+    def interrupted_on_return(self, conditions, *, max_steps, chunk=500):
+        out = real(self, conditions, max_steps=max_steps, chunk=chunk)
+        if self.n_walls == 4 and out[1] is not None and max_steps > 0:
+            calls["n"] += 1
+            if calls["n"] == 8:
+                raise KeyboardInterrupt  # as the signal handler would, right after the call
+        return out
+
+    monkeypatch.setattr(Simulation, "run_until", interrupted_on_return)
+    with pytest.raises(KeyboardInterrupt):
+        study.run(jobs=1, threads=1, log=lambda m: None)
+    monkeypatch.setattr(Simulation, "run_until", real)
+    study.run(jobs=1, threads=1, log=lambda m: None)
+    assert physics(study.out) == physics(reference)
+    for spec_dir in (study.out / "runs").iterdir():
+        ref = (reference / "runs" / spec_dir.name / "timeseries.csv").read_bytes()
+        assert (spec_dir / "timeseries.csv").read_bytes() == ref
