@@ -248,7 +248,7 @@ def prepare_bed(cfg: StudyConfig, bed_dir: str | Path, *, threads: int = 0) -> d
 
     if st["stage"] == "consolidate":
         piston = st["piston"]
-        # Bound: ten times the time to cross the whole bed down and back.
+        # Bound: ten round trips of the piston from its start height to the base.
         bound = int(math.ceil(20.0 * st["piston_start_z_m"] / cfg.consolidate.speed_m_s / sim.dt))
 
         def report() -> dict:

@@ -56,6 +56,30 @@ def estimated_steps(cfg: StudyConfig, spec: RunSpec, dt_over_zeta: float) -> flo
     return travel / spec.speed(cfg) / (spec.zeta * dt_over_zeta)
 
 
+#: Parallel efficiency of a run on T threads relative to T single-thread runs (measured:
+#: 1.85–1.95 from 1 to 2 threads on the 29 000-particle bed).
+THREAD_EFFICIENCY = 0.93
+
+
+def makespan(work: list[float], jobs: int, threads: int) -> float:
+    """Wall time (in single-thread step units) of runs of ``work`` steps, longest first, on
+    ``jobs`` processes of ``threads`` threads each (greedy: each run to the first free job)."""
+    speed = threads * (THREAD_EFFICIENCY if threads > 1 else 1.0)
+    free = [0.0] * jobs
+    for w in sorted(work, reverse=True):
+        k = free.index(min(free))
+        free[k] += w / speed
+    return max(free, default=0.0)
+
+
+def best_layout(work: list[float], cores: int, threads: int | None = None) -> tuple[int, int]:
+    """The (jobs, threads per run) that finishes ``work`` soonest on ``cores`` cores: many
+    short runs favour parallel processes, one dominant run (the paper's slowest speed)
+    favours giving it every thread."""
+    options = [(j, threads or max(1, cores // j)) for j in range(1, max(1, len(work)) + 1) if j <= cores]
+    return min(options or [(1, threads or cores)], key=lambda jt: (makespan(work, *jt), jt[0]))
+
+
 def _worker_init() -> None:
     # SIGTERM (a scheduler's warning) checkpoints and stops a run as Ctrl-C does.
     signal.signal(signal.SIGTERM, signal.default_int_handler)
@@ -124,18 +148,20 @@ class Study:
         log = log or (lambda m: print(m, file=sys.stderr, flush=True))
         t0 = time.monotonic()
         cores = os.cpu_count() or 1
-        jobs = max(1, jobs or cores)
         specs = plan_runs(self.cfg)
         todo = [s for s in specs if not self.finished(s)]
-        jobs = min(jobs, max(1, len(todo)))
         bed = self.prepare(threads=threads or 0)  # the bed alone: all cores unless told
         protocol.check_bin_fits(self.cfg, bed)
-        threads = threads or max(1, cores // jobs)
         log(f"bed: {bed['particles']} particles, height {1e3 * bed['bed_height_m']:.2f} mm, packing "
             f"{bed['packing_fraction']:.3f}, base force / weight {bed['base_force_over_weight']:.5f}")
         # Longest runs first, so the last to finish is short.
         dt0 = self._dt_over_zeta()
         todo.sort(key=lambda s: -estimated_steps(self.cfg, s, dt0))
+        work = [estimated_steps(self.cfg, s, dt0) for s in todo]
+        if jobs is None and executor is None:
+            jobs = best_layout(work, cores, threads)[0]
+        jobs = min(max(1, jobs or cores), max(1, len(todo)))
+        threads = threads or max(1, cores // jobs)
         if todo:
             log(f"{len(todo)} runs to do ({len(specs) - len(todo)} already finished), {jobs} at a time, "
                 f"{threads} thread(s) each")
