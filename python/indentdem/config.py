@@ -273,10 +273,7 @@ class StudyConfig(_Model):
         """A wall moving more than half the smallest particle radius per step would pass
         through particles between two force evaluations."""
         d_min = min(self.particles.size_distribution.diameters_m)
-        m_min = self.particles.density_kg_m3 * math.pi / 6.0 * d_min**3
-        i = self.interaction
-        k_max = max(i.k_e_N_m, i.k_p_N_m, i.k_t_N_m or 0.0, self.walls.stiffness_N_m)
-        dt0 = math.sqrt(m_min / k_max)  # Δt/ζ, paper Eq 12 with m* = m/2, k* = k/2
+        dt0 = self.dt_over_zeta
         limit = 0.25 * d_min
         for g in self.indent.gamma_star:
             for z in {self.indent.zeta} | ({*self.timestep_study.zeta} if g == self.timestep_study.gamma_star else set()):
@@ -293,6 +290,15 @@ class StudyConfig(_Model):
                              f"per step, more than half the smallest particle radius ({limit:.3g} m)")
 
     # ----- derived quantities ---------------------------------------------------------
+
+    @property
+    def dt_over_zeta(self) -> float:
+        """Δt/ζ = sqrt(m*/k*) [s] with m* = m_smallest/2, k* = k_largest/2 (paper Eqs 12–15)."""
+        d_min = min(self.particles.size_distribution.diameters_m)
+        m_min = self.particles.density_kg_m3 * math.pi / 6.0 * d_min**3
+        i = self.interaction
+        k_max = max(i.k_e_N_m, i.k_p_N_m, i.k_t_N_m or 0.0, self.walls.stiffness_N_m)
+        return math.sqrt(m_min / k_max)
 
     @property
     def indenter_radius(self) -> float:

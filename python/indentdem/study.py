@@ -155,7 +155,7 @@ class Study:
         log(f"bed: {bed['particles']} particles, height {1e3 * bed['bed_height_m']:.2f} mm, packing "
             f"{bed['packing_fraction']:.3f}, base force / weight {bed['base_force_over_weight']:.5f}")
         # Longest runs first, so the last to finish is short.
-        dt0 = self._dt_over_zeta()
+        dt0 = self.cfg.dt_over_zeta
         todo.sort(key=lambda s: -estimated_steps(self.cfg, s, dt0))
         work = [estimated_steps(self.cfg, s, dt0) for s in todo]
         if jobs is None and executor is None:
@@ -190,14 +190,6 @@ class Study:
         rows = self.write_summary(specs)
         self._write_study_json(bed, time.monotonic() - t0, jobs, threads)
         return rows
-
-    def _dt_over_zeta(self) -> float:
-        from indentdem.simulation import time_step
-
-        d = self.cfg.particles.size_distribution
-        m_min = self.cfg.particles.density_kg_m3 * math.pi / 6.0 * min(d.diameters_m) ** 3
-        k_max = max(self.cfg.walls.stiffness_N_m, self.cfg.interaction.k_e_N_m, self.cfg.interaction.k_p_N_m)
-        return time_step(1.0, m_min, k_max)
 
     def write_summary(self, specs: list[RunSpec]) -> list[dict]:
         rows = []
