@@ -478,9 +478,9 @@ def run_indentation(cfg: StudyConfig, spec: RunSpec, bed_dir: str | Path, run_di
         "stats": stats,
         "state_digest": sim.state_digest(),
     }
-    atomic.write_csv(run_dir / "timeseries.csv", TIMESERIES_COLUMNS,
-                     [[int(x) if c in ("n_in_bin", "contacts") else x for c, x in zip(TIMESERIES_COLUMNS, r)]
-                      for r in rows])
+    table = [[int(x) if c in ("n_in_bin", "contacts") else x for c, x in zip(TIMESERIES_COLUMNS, r)] for r in rows]
+    atomic.write_csv(run_dir / "timeseries.csv", TIMESERIES_COLUMNS, table)
+    atomic.write_parquet(run_dir / "timeseries.parquet", TIMESERIES_COLUMNS, table)  # with the [parquet] extra
     atomic.write_json(run_dir / "run.json", result)  # last: its presence marks the run finished
     progress.update(stage="done", steps=sim.step_count, t_s=sim.time, fraction=1.0, force=True, finished=True)
     ckpt.unlink(missing_ok=True)

@@ -97,3 +97,20 @@ def test_the_custom_protocol_example_runs_on_the_smoke_preset(tmp_path):
     assert r.returncode == 0, r.stderr
     lines = r.stdout.strip().splitlines()
     assert lines[0].startswith("depth_m") and len(lines) == 6
+
+
+def test_parquet_time_series_equal_the_csv_where_pyarrow_is_installed(results):
+    pq = pytest.importorskip("pyarrow.parquet")
+    import csv
+    import math
+
+    spec = plan_runs(load_config("smoke"))[0]
+    folder = results / "runs" / spec.run_id
+    table = pq.read_table(folder / "timeseries.parquet").to_pydict()
+    with open(folder / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert list(table) == list(rows[0])
+    for k, r in enumerate(rows):
+        for c, v in r.items():
+            got = table[c][k]
+            assert (v == "" and math.isnan(got)) or float(v) == got, (c, k)

@@ -73,3 +73,18 @@ def csv_text(header: Sequence[str], rows: Iterable[Sequence]) -> str:
 
 def write_csv(path: str | os.PathLike, header: Sequence[str], rows: Iterable[Sequence]) -> None:
     write_text(path, csv_text(header, rows))
+
+
+def write_parquet(path: str | os.PathLike, header: Sequence[str], rows: Sequence[Sequence]) -> bool:
+    """The same table as Parquet, where pyarrow (the ``[parquet]`` extra) is installed;
+    returns whether it was written. NaN stays NaN (a missing value in CSV)."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return False
+    columns = {h: [r[k] for r in rows] for k, h in enumerate(header)}
+    buf = pa.BufferOutputStream()
+    pq.write_table(pa.table(columns), buf)
+    write_bytes(path, buf.getvalue().to_pybytes())
+    return True
