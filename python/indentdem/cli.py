@@ -60,6 +60,10 @@ def config_options(f):
     return f
 
 
+#: The results folder of the running command, for the resume hint after an interrupt.
+_results: Path | None = None
+
+
 def handled(f):
     """Turn indentdem errors into one clear message, and Ctrl-C/SIGTERM into a clean stop."""
 
@@ -72,8 +76,7 @@ def handled(f):
             click.echo(f"error: {e}", err=True)
             sys.exit(2)
         except KeyboardInterrupt:
-            out = kwargs.get("resume") or kwargs.get("out")
-            hint = f" Resume with: indentdem run --resume {out}" if out else ""
+            hint = f" Resume with: indentdem run --resume {_results}" if _results else ""
             click.echo(f"interrupted: the state of unfinished stages and runs is checkpointed.{hint}", err=True)
             sys.exit(130)
 
@@ -110,7 +113,7 @@ def _print_summary(rows: list[dict]) -> None:
               help="Results folder (default ./indentdem-results/<preset>-<timestamp>).")
 @click.option("--resume", type=click.Path(file_okay=False, exists=True, path_type=Path), default=None,
               help="Continue the interrupted study in this results folder.")
-@click.option("--jobs", type=click.IntRange(min=1), default=None, help="Runs in parallel (default: the cores).")
+@click.option("--jobs", type=click.IntRange(min=1), default=None, help="Runs in parallel (default: the layout with the shortest estimated wall time).")
 @click.option("--threads", type=click.IntRange(min=1), default=None,
               help="Threads per run (default: cores / jobs). Results do not depend on it.")
 @click.option("--dask", "dask_address", default=None, metavar="ADDRESS",
@@ -127,6 +130,8 @@ def run(preset, config_file, sets, out, resume, jobs, threads, dask_address):
     else:
         cfg = _resolve(preset, config_file, sets)
         study = Study.create(cfg, out or _default_out(cfg.name))
+    global _results
+    _results = study.out
     click.echo(f"results folder: {study.out}", err=True)
     executor = _dask_executor(dask_address) if dask_address else None
     with Monitor(study.out):
@@ -176,6 +181,8 @@ def prepare(preset, config_file, sets, out, threads):
     cfg = _resolve(preset, config_file, sets)
     out = out or _default_out(cfg.name)
     study = Study.open(out, cfg) if (out / "config.toml").exists() else Study.create(cfg, out)
+    global _results
+    _results = study.out
     with Monitor(study.out):
         bed = study.prepare(threads=threads)
     click.echo(json.dumps({k: v for k, v in bed.items() if k != "stages"}, indent=2))
