@@ -38,6 +38,8 @@ class WallState:
         force: (3,) [N] total force the particles exert on it.
         torque: (3,) [N·m] their torque about ``point``.
         contacts: number of particles touching it.
+        normal: (3,) unit normal of a plane (into the particles' side), else None.
+        radius: [m] of a cylinder or sphere, else None.
     """
 
     name: str
@@ -48,6 +50,8 @@ class WallState:
     force: np.ndarray
     torque: np.ndarray
     contacts: int
+    normal: np.ndarray | None = None
+    radius: float | None = None
 
 
 def _rows(name: str, a, n: int | None, width: int | None = None) -> np.ndarray:
@@ -231,6 +235,8 @@ class Simulation:
         return WallState(
             name=d["name"], kind=d["kind"], point=np.array(d["point"]), velocity=np.array(d["velocity"]),
             enabled=d["enabled"], force=np.array(d["force"]), torque=np.array(d["torque"]), contacts=d["contacts"],
+            normal=np.array(d["shape"]) if d["kind"] == "plane" else None,
+            radius=None if d["kind"] == "plane" else float(d["shape"][0]),
         )
 
     @property

@@ -19,29 +19,26 @@ def wall_meshes(sim: Simulation, die_radius: float) -> list[tuple[str, np.ndarra
     """Meshes of the enabled walls."""
     top = float((sim.positions[:, 2] + sim.radii).max()) + die_radius
     out = []
-    for w in range(sim.n_walls):
-        st = sim._w.wall_state(w)
-        if not st["enabled"]:
+    for w in map(sim.wall, range(sim.n_walls)):
+        if not w.enabled:
             continue
-        point = np.array(st["point"])
-        if st["kind"] == "plane":
-            pts, polys = vtk.plane_disc(point, st["shape"], die_radius)
-        elif st["kind"] == "cylinder":
-            pts, polys = vtk.cylinder_side(point, st["shape"][0], max(top - point[2], 1e-6))
+        if w.kind == "plane":
+            pts, polys = vtk.plane_disc(w.point, w.normal, die_radius)
+        elif w.kind == "cylinder":
+            pts, polys = vtk.cylinder_side(w.point, w.radius, max(top - w.point[2], 1e-6))
         else:
-            pts, polys = vtk.sphere(point, st["shape"][0])
-        out.append((st["name"], pts, polys))
+            pts, polys = vtk.sphere(w.point, w.radius)
+        out.append((w.name, pts, polys))
     return out
 
 
 def write_snapshot(sim: Simulation, folder: Path, stem: str, die_radius: float) -> list[tuple[float, int, str]]:
     """Write ``stem_particles.vtp`` and ``stem_walls.vtp`` into ``folder``; returns their
     ``.pvd`` entries (time, part, file name)."""
-    sim_contacts = sim.contacts_per_particle()
     vtk.write_particles(
         folder / f"{stem}_particles.vtp", positions=sim.positions, ids=np.arange(sim.n_particles),
         radii=sim.radii, velocities=sim.velocities, angular_velocities=sim.angular_velocities,
-        forces=sim.forces, contacts=sim_contacts,
+        forces=sim.forces, contacts=sim.contacts_per_particle(),
     )
     vtk.write_walls(folder / f"{stem}_walls.vtp", wall_meshes(sim, die_radius))
     return [(sim.time, 0, f"{stem}_particles.vtp"), (sim.time, 1, f"{stem}_walls.vtp")]
