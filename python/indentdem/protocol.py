@@ -25,7 +25,7 @@ import numpy as np
 
 from indentdem import _core
 from indentdem.config import StudyConfig
-from indentdem.errors import StudyError
+from indentdem.errors import InstabilityError, StudyError
 from indentdem.io import atomic
 from indentdem.measure import deviatoric, hardness, hydrostatic, principal_stresses, window_stats
 from indentdem.progress import PROGRESS_FILE, ProgressFile
@@ -81,6 +81,12 @@ class Driver:
                 if hit is not None or taken >= max_steps:
                     return taken, hit
                 self.maybe_save()
+        except InstabilityError as e:
+            raise InstabilityError(
+                f"{self.progress.label}: {e}. Nothing is saved after the last good checkpoint ({self.ckpt}, if any; "
+                "earlier stages and runs are intact). The run is deterministic, so the same configuration fails "
+                "the same way: change it (e.g. a smaller ζ) and start a new study."
+            ) from None
         except KeyboardInterrupt:
             # The engine stops only at step boundaries. Save for a resume unless an event is
             # pending (met but not acted on: the interrupt can arrive just as the engine

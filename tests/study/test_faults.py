@@ -131,7 +131,7 @@ def test_an_instability_stops_the_run_keeps_its_last_checkpoint_and_a_resume_fin
         return real(self, conditions, max_steps=max_steps, chunk=chunk)
 
     monkeypatch.setattr(Simulation, "run_until", flaky)
-    with pytest.raises(InstabilityError, match="injected"):
+    with pytest.raises(InstabilityError, match=r"00_gstar0.5_zeta0.5: particle 7 .*injected.*run\.ckpt"):
         study.run(jobs=1, threads=1, log=lambda m: None)
     ckpt = next((study.out / "runs").glob("*/run.ckpt"))
     state = json.loads(Simulation.load(ckpt).user_state)
