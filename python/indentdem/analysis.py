@@ -287,6 +287,26 @@ def _ordering(sweep: Sequence[dict]) -> Finding:
     return Finding("H_gt_hyd_gt_dev", claim, bool(good.all()), ev)
 
 
+def _ratio_change(sweep: Sequence[dict]) -> Finding:
+    """Rule: the ratio H/σ_hyd of the runs with γ* < GAMMA_QUASI_STATIC stays within its own
+    spread (max − min), and at the largest γ* (> GAMMA_QUASI_STATIC) it lies outside that
+    range by more than the spread. None without ≥ 2 runs below 1 and one above."""
+    claim = "H/σ_hyd constant for γ* < 1, changing above (the flow stress becomes rate dependent)"
+    g = _col(sweep, "gamma_star")
+    r = ratio(_col(sweep, "H_mean_Pa"), _col(sweep, "sigma_hyd_mean_Pa"))
+    low = r[g < GAMMA_QUASI_STATIC]
+    k = int(np.argmax(g))
+    if low.size < 2 or g[k] <= GAMMA_QUASI_STATIC:
+        return Finding("ratio_changes_above_1", claim, None, "needs 2 runs below γ* = 1 and one above")
+    lo, hi = float(low.min()), float(low.max())
+    spread = hi - lo
+    outside = max(lo - r[k], r[k] - hi, 0.0)
+    ok = bool(outside > spread)
+    ev = (f"H/σ_hyd for γ* < 1: {_g(lo)} … {_g(hi)} (spread {_g(spread)}, {_g(100 * spread / low.mean())} %); "
+          f"at γ* = {_g(g[k])}: {_g(float(r[k]))}, {_g(outside)} outside that range (limit > the spread)")
+    return Finding("ratio_changes_above_1", claim, ok, ev)
+
+
 def _zeta(rows: Sequence[dict], sweep_zeta: float) -> Finding:
     """Rule: at the ζ study's γ* (that of the runs at ζ ≠ the sweep's), for every ordered pair
     of runs (i, j) and each of H, σ_hyd, τ_D: |mean_i − mean_j| ≤ N_STD·std_i. None with fewer
@@ -313,7 +333,7 @@ def _zeta(rows: Sequence[dict], sweep_zeta: float) -> Finding:
 def findings(rows: Sequence[dict], sweep_zeta: float, *, n_boot: int = 200, seed: int = 0) -> list[Finding]:
     """The paper's findings (Figs 5–7), each decided by the rule in its helper's docstring:
     constant up to γ* ≈ 1, fluctuations from 0.5, rise above 1 (hardness most),
-    H > σ_hyd > τ_D, no ζ dependence. ``rows``: summary.csv rows as dicts of floats;
+    H > σ_hyd > τ_D, H/σ_hyd constant below 1 and changing above, no ζ dependence. ``rows``: summary.csv rows as dicts of floats;
     ``sweep_zeta``: the ζ of the γ* sweep. ``n_boot``/``seed``: the γ_c fits' bootstrap."""
     sweep = sorted((r for r in rows if math.isclose(r["zeta"], sweep_zeta)), key=lambda r: r["gamma_star"])
     if not sweep:
@@ -325,4 +345,5 @@ def findings(rows: Sequence[dict], sweep_zeta: float, *, n_boot: int = 200, seed
             fits[key] = fit_threshold(g, _col(sweep, f"{key}_mean_Pa"), n_boot=n_boot, seed=seed)
         except ValueError:  # too few γ* or non-positive means: no fit
             fits[key] = None
-    return [_constant(sweep, fits), _fluctuations(sweep), _rise(sweep), _ordering(sweep), _zeta(rows, sweep_zeta)]
+    return [_constant(sweep, fits), _fluctuations(sweep), _rise(sweep), _ordering(sweep), _ratio_change(sweep),
+            _zeta(rows, sweep_zeta)]

@@ -135,7 +135,7 @@ def test_findings_paper_like_study_reproduces_all():
     rows = study()
     fs = by_name(findings(rows, SWEEP_ZETA))
     assert list(fs) == ["constant_up_to_1", "fluctuations_from_0.5", "rise_above_1", "H_gt_hyd_gt_dev",
-                        "no_zeta_dependence"]
+                        "ratio_changes_above_1", "no_zeta_dependence"]
     for f in fs.values():
         assert f.reproduced is True, (f.name, f.evidence)
         assert f.claim and f.evidence
@@ -205,3 +205,11 @@ def test_zeta_dependence_detected_and_undecidable():
 
 def test_constants_are_the_papers():
     assert (analysis.N_STD, analysis.GAMMA_FLUCTUATION, analysis.GAMMA_QUASI_STATIC) == (2.0, 0.5, 1.0)
+
+
+def test_ratio_finding_fails_when_h_over_sigma_hyd_does_not_change_above_1():
+    rows = study()
+    for r in rows:  # make σ_hyd exactly H/4 everywhere: the ratio never changes
+        r["sigma_hyd_mean_Pa"] = r["H_mean_Pa"] / 4.0
+    f = by_name(findings(rows, SWEEP_ZETA))["ratio_changes_above_1"]
+    assert f.reproduced is False and "spread 0" in f.evidence
