@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import resource
 import sys
@@ -154,15 +155,31 @@ def settled_bed(n_particles: int, seed: int, *, rebuild: bool = False, threads: 
     return sim
 
 
+def tiled_bed(bed: Simulation, copies: int, *, threads: int = 0) -> Simulation:
+    """``copies`` of a settled bed side by side on the shared base, 2 mm apart, with every
+    contact history: the same bed at ``copies``·N particles, for the scaling curve. The
+    copies stand without their dies (an inner cylinder would hold every copy's particles);
+    the cohesive bed keeps its shape over a benchmark's steps (``ke_per_particle_J`` of the
+    result shows it)."""
+    pitch = 2.0 * float(bed.wall(1).radius) + 2.0e-3
+    k = math.ceil(math.sqrt(copies))
+    offsets = [((i % k) * pitch, (i // k) * pitch, 0.0) for i in range(copies)]
+    return bed.tiled(offsets, threads=threads)
+
+
 def peak_rss_bytes() -> int:
     """Peak resident set size of this process [bytes] (Linux reports KiB)."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
 def run_bench(n_particles: int = PAPER_PARTICLES, steps: int = 2000, threads: int = 0, seed: int = 1,
-              zeta: float = 0.4, warmup: int = 200, rebuild: bool = False, bed_file: Path | None = None) -> dict:
-    """Time ``steps`` steps of the settled bed; returns the JSON-able result."""
+              zeta: float = 0.4, warmup: int = 200, rebuild: bool = False, bed_file: Path | None = None,
+              tiles: int | None = None) -> dict:
+    """Time ``steps`` steps of the settled bed, or of ``tiles`` copies of it side by side
+    (with their contact histories); returns the JSON-able result."""
     sim = settled_bed(n_particles, seed, rebuild=rebuild, threads=threads, bed_file=bed_file)
+    if tiles is not None:
+        sim = tiled_bed(sim, tiles, threads=threads)
     sim.threads = threads
     sim.dt = zeta * sim.critical_time_step()
     sim.request_rebuild()  # time the bed in this build's memory order
@@ -188,7 +205,7 @@ def run_bench(n_particles: int = PAPER_PARTICLES, steps: int = 2000, threads: in
         "stage_fraction": stages,
         "peak_rss_bytes_per_particle": round(peak_rss_bytes() / n),
         "ke_per_particle_J": sim.kinetic_energy() / n,
-        "bed": str(bed_file) if bed_file else f"generated (seed {seed})",
+        "bed": (str(bed_file) if bed_file else f"generated (seed {seed})") + (f", {tiles} tiles" if tiles else ""),
         "state_digest": sim.state_digest(),
     }
 
@@ -197,4 +214,27 @@ def main_bench(**kw) -> None:
     print(json.dumps(run_bench(**kw)), flush=True)
 
 
-__all__ = ["RestCriteria", "bed_from_file", "build_bed", "die_diameter", "run_bench", "settle", "settled_bed"]
+def main_sizes(sizes: list[int], *, n_particles: int, steps: int, **kw) -> None:
+    """The scaling curve: for each size, the settled bed of ``n_particles`` tiled to at least
+    that many particles, timed in its own process (so each peak memory is its own) for about
+    the same work (``steps`` steps of 29 000 particles); one JSON line per size."""
+    import subprocess
+
+    settled_bed(n_particles, kw.get("seed", 1), threads=kw.get("threads", 0), bed_file=kw.get("bed_file"))
+    for size in sizes:
+        tiles = max(1, math.ceil(size / n_particles))
+        n = tiles * n_particles
+        args = [sys.executable, "-m", "indentdem.cli", "bench", "--particles", str(n_particles), "--tiles", str(tiles),
+                "--steps", str(max(20, round(steps * PAPER_PARTICLES / n))), "--threads", str(kw.get("threads", 0)),
+                "--seed", str(kw.get("seed", 1)), "--zeta", str(kw.get("zeta", 0.4)),
+                "--warmup", str(kw.get("warmup", 200))]
+        if kw.get("bed_file"):
+            args += ["--bed", str(kw["bed_file"])]
+        out = subprocess.run(args, capture_output=True, text=True)
+        if out.returncode != 0:
+            raise SystemExit(f"bench at {n} particles failed:\n{out.stderr}")
+        print(out.stdout.strip(), flush=True)
+
+
+__all__ = ["RestCriteria", "bed_from_file", "build_bed", "die_diameter", "run_bench", "settle", "settled_bed",
+           "tiled_bed"]

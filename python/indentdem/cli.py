@@ -34,17 +34,29 @@ def main() -> None:
 @click.option("--bed", "bed_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
               help="Time a bed read from a granular LAMMPS data file (e.g. the peers' bed_dense.lig.data.gz) "
                    "instead of a generated one; it is first relaxed under the paper's law.")
+@click.option("--tiles", default=None, type=click.IntRange(min=1),
+              help="Time this many copies of the bed side by side (without their dies), with their contacts.")
+@click.option("--sizes", default=None, metavar="N1,N2,...",
+              help="The scaling curve: time the bed tiled to each of these particle counts, one JSON line each.")
 def bench(particles: int, steps: int, threads: int, seed: int, zeta: float, warmup: int, rebuild_bed: bool,
-          bed_file: Path | None) -> None:
+          bed_file: Path | None, tiles: int, sizes: str | None) -> None:
     """Time the engine on a settled bed of the paper's particles; prints one JSON line.
 
     The bed is built (generated and settled with the full contact law) on first use and
     cached in $INDENTDEM_CACHE or ~/.cache/indentdem. Progress goes to stderr.
     """
-    from indentdem.bench import main_bench
+    from indentdem.bench import main_bench, main_sizes
 
+    if sizes:
+        try:
+            counts = [int(v) for v in sizes.split(",")]
+        except ValueError:
+            raise click.BadParameter(f"{sizes!r}: give particle counts separated by commas", param_hint="--sizes")
+        main_sizes(counts, n_particles=particles, steps=steps, threads=threads, seed=seed, zeta=zeta, warmup=warmup,
+                   bed_file=bed_file)
+        return
     main_bench(n_particles=particles, steps=steps, threads=threads, seed=seed, zeta=zeta, warmup=warmup,
-               rebuild=rebuild_bed, bed_file=bed_file)
+               rebuild=rebuild_bed, bed_file=bed_file, tiles=tiles)
 
 
 # ----- the study ----------------------------------------------------------------------

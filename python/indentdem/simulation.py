@@ -193,6 +193,16 @@ class Simulation:
         sim._set_default_threads(threads)
         return sim
 
+    def tiled(self, offsets, *, threads: int | None = None) -> Simulation:
+        """A new simulation with one copy of this one per row of ``offsets`` (K, 3) [m]:
+        particles (ids of copy k shifted by k·N) and every contact history, on the plane
+        walls (shared); other walls are left out (see ``World::tiled`` in the engine)."""
+        rows = _rows("offsets", offsets, None, 3)
+        sim = Simulation.__new__(Simulation)
+        sim._w = self._w.tiled([list(map(float, r)) for r in rows])
+        sim._set_default_threads(threads)
+        return sim
+
     def add_plane(self, name: str, *, point, normal, material: WallMaterial, enabled: bool = True) -> int:
         """Add an infinite plane through ``point`` [m]; particles stay on the side ``normal``
         points to. Returns the wall id."""

@@ -38,3 +38,25 @@ def test_bench_settles_caches_and_reports(tmp_path):
 def test_die_scales_to_keep_the_bed_aspect_ratio():
     assert abs(die_diameter(29_000) - 0.045) < 1e-12
     assert abs(die_diameter(29_000 // 8) - 0.0225) < 1e-4
+
+
+def test_tiles_multiply_the_bed_and_keep_its_contacts(tmp_path):
+    one = _bench(tmp_path, "--threads", "1")
+    four = _bench(tmp_path, "--threads", "1", "--tiles", "4")
+    assert four["n_particles"] == 4 * one["n_particles"]
+    # Every tile is the same bed with its contact histories: the same contacts per particle.
+    assert abs(four["contacts_per_particle"] - one["contacts_per_particle"]) < 0.02 * one["contacts_per_particle"]
+    assert "4 tiles" in four["bed"]
+
+
+def test_sizes_print_one_line_per_size(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "INDENTDEM_CACHE": str(tmp_path)}
+    r = subprocess.run([sys.executable, "-m", "indentdem.cli", "bench", "--particles", "100", "--steps", "20",
+                        "--warmup", "10", "--sizes", "100,250"], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    lines = [json.loads(ln) for ln in r.stdout.splitlines() if ln.startswith("{")]
+    assert [ln["n_particles"] for ln in lines] == [100, 300]

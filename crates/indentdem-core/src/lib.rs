@@ -18,6 +18,7 @@
 //! - [`neighbor`]: cell grid and the half pair list with per-contact history;
 //! - [`world`]: the state of one simulation and its time step;
 //! - [`stop`]: stop conditions tested every step, and the piston servo's update;
+//! - [`tile`]: copies of a world side by side, for scaling measurements;
 //! - [`checkpoint`]: versioned snapshots and the state digest;
 //! - [`generate`]: seeded non-overlapping placement of particles;
 //! - [`reference`]: a slow O(N²) force oracle for tests.
@@ -35,6 +36,7 @@ pub mod particles;
 pub mod probe;
 pub mod reference;
 pub mod stop;
+pub mod tile;
 pub mod timestep;
 pub mod walls;
 pub mod world;

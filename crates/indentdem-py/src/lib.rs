@@ -333,6 +333,14 @@ impl PyWorld {
         Ok(d)
     }
 
+    /// One copy of this world per offset [m], with every contact history.
+    fn tiled(&self, py: Python<'_>, offsets: Vec<[f64; 3]>) -> PyResult<Self> {
+        let offsets: Vec<Vec3> = offsets.into_iter().map(Vec3::from_array).collect();
+        let world = &self.inner;
+        let w = py.detach(|| world.tiled(&offsets)).map_err(py_err)?;
+        Ok(PyWorld { inner: w })
+    }
+
     fn contacts_per_particle<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
         PyArray1::from_vec(py, self.inner.contacts_per_particle())
     }
