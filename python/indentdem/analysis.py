@@ -330,20 +330,36 @@ def _zeta(rows: Sequence[dict], sweep_zeta: float) -> Finding:
     return Finding("no_zeta_dependence", claim, ok, "; ".join(parts))
 
 
-def findings(rows: Sequence[dict], sweep_zeta: float, *, n_boot: int = 200, seed: int = 0) -> list[Finding]:
-    """The paper's findings (Figs 5–7), each decided by the rule in its helper's docstring:
-    constant up to γ* ≈ 1, fluctuations from 0.5, rise above 1 (hardness most),
-    H > σ_hyd > τ_D, H/σ_hyd constant below 1 and changing above, no ζ dependence. ``rows``: summary.csv rows as dicts of floats;
-    ``sweep_zeta``: the ζ of the γ* sweep. ``n_boot``/``seed``: the γ_c fits' bootstrap."""
-    sweep = sorted((r for r in rows if math.isclose(r["zeta"], sweep_zeta)), key=lambda r: r["gamma_star"])
-    if not sweep:
-        raise ValueError(f"no runs at the sweep's ζ = {sweep_zeta:g}")
+def sweep_of(rows: Sequence[dict], sweep_zeta: float) -> list[dict]:
+    """The runs at the sweep's ζ, by increasing γ*."""
+    return sorted((r for r in rows if math.isclose(r["zeta"], sweep_zeta)), key=lambda r: r["gamma_star"])
+
+
+def fit_all(sweep: Sequence[dict], *, n_boot: int = 200, seed: int = 0) -> dict[str, ThresholdFit | None]:
+    """The threshold fit of each of H, σ_hyd, τ_D over the sweep (None where no fit is
+    possible: too few γ* or non-positive means)."""
     g = _col(sweep, "gamma_star")
     fits: dict[str, ThresholdFit | None] = {}
     for key, _ in QUANTITIES:
         try:
             fits[key] = fit_threshold(g, _col(sweep, f"{key}_mean_Pa"), n_boot=n_boot, seed=seed)
-        except ValueError:  # too few γ* or non-positive means: no fit
+        except ValueError:
             fits[key] = None
+    return fits
+
+
+def findings(rows: Sequence[dict], sweep_zeta: float, *, n_boot: int = 200, seed: int = 0,
+             fits: dict[str, ThresholdFit | None] | None = None) -> list[Finding]:
+    """The paper's findings (Figs 5–7), each decided by the rule in its helper's docstring:
+    constant up to γ* ≈ 1, fluctuations from 0.5, rise above 1 (hardness most),
+    H > σ_hyd > τ_D, H/σ_hyd constant below 1 and changing above, no ζ dependence. ``rows``:
+    summary.csv rows as dicts of floats; ``sweep_zeta``: the ζ of the γ* sweep; ``fits``:
+    the sweep's threshold fits if already made (:func:`fit_all`), else made here with
+    ``n_boot``/``seed``."""
+    sweep = sweep_of(rows, sweep_zeta)
+    if not sweep:
+        raise ValueError(f"no runs at the sweep's ζ = {sweep_zeta:g}")
+    if fits is None:
+        fits = fit_all(sweep, n_boot=n_boot, seed=seed)
     return [_constant(sweep, fits), _fluctuations(sweep), _rise(sweep), _ordering(sweep), _ratio_change(sweep),
             _zeta(rows, sweep_zeta)]

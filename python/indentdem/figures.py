@@ -23,6 +23,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from indentdem.analysis import sweep_of  # noqa: E402
 from indentdem.config import StudyConfig  # noqa: E402
 from indentdem.contact import PashaNormal  # noqa: E402
 from indentdem.io import atomic  # noqa: E402
@@ -61,11 +62,6 @@ def save(fig, folder: Path, stem: str) -> list[Path]:
         paths.append(path)
     plt.close(fig)
     return paths
-
-
-def sweep_rows(summary: list[dict], cfg: StudyConfig) -> list[dict]:
-    """The sweep's runs (at the sweep's ζ), by increasing γ*."""
-    return sorted((r for r in summary if r["zeta"] == cfg.indent.zeta), key=lambda r: r["gamma_star"])
 
 
 def nearest_runs(rows: list[dict], targets=FIG3_RATES) -> list[dict]:
@@ -194,7 +190,7 @@ def make_all(out: str | Path, cfg: StudyConfig) -> dict[str, list[Path]]:
     out = Path(out)
     folder = out / "figures"
     summary = read_csv(out / "summary.csv")
-    sweep = sweep_rows(summary, cfg)
+    sweep = sweep_of(summary, cfg.indent.zeta)
     figs = {"fig1": fig1_contact_law(cfg, folder)}
     if sweep:
         rates = nearest_runs(sweep)

@@ -68,14 +68,16 @@ def build(out: str | Path) -> Path:
     summary = figures.read_csv(out / "summary.csv")
     bed = json.loads((out / "bed" / "bed.json").read_text())
     study = json.loads((out / "study.json").read_text()) if (out / "study.json").exists() else {}
-    sweep = figures.sweep_rows(summary, cfg)
+    sweep = analysis.sweep_of(summary, cfg.indent.zeta)
+    # One set of threshold fits for the findings and the regime table, so both quote the same numbers.
+    fits = analysis.fit_all(sweep, n_boot=1000) if sweep else {}
     parts = [f"<h1>indentdem study “{html.escape(cfg.name)}”</h1>",
              f"<p>Results folder <code>{html.escape(str(out.resolve()))}</code>. Ball indentation of a cohesive "
              "powder bed after Pasha, Hare, Hassanpour &amp; Ghadiri (2015).</p>"]
 
     parts.append("<h2>Paper's findings</h2>")
     try:
-        found = analysis.findings(summary, cfg.indent.zeta)
+        found = analysis.findings(summary, cfg.indent.zeta, fits=fits)
     except ValueError as e:
         found = [analysis.Finding("all", "the paper's findings", None, f"cannot be evaluated: {e}")]
     mark = {True: "<span class=yes>reproduced</span>", False: "<span class=no>not reproduced</span>",
@@ -85,7 +87,7 @@ def build(out: str | Path) -> Path:
         f"<td class=l>{html.escape(f.evidence)}</td></tr>" for f in found) + "</table>")
 
     parts.append("<h2>Regime analysis</h2>")
-    parts.append(_regime(sweep))
+    parts.append(_regime(sweep, fits))
 
     parts.append("<h2>Summary</h2>")
     cols = ["run_id", "speed_m_s", "gamma_star", "zeta", "H_mean_Pa", "H_std_Pa", "sigma_hyd_mean_Pa",
@@ -125,19 +127,18 @@ def build(out: str | Path) -> Path:
     return path
 
 
-def _regime(sweep: list[dict]) -> str:
+def _regime(sweep: list[dict], fits: dict) -> str:
     if not sweep:
         return "<p>No sweep runs.</p>"
     g = [r["gamma_star"] for r in sweep]
     rows = []
     for key, _, label in figures.STRESSES:
-        vals = [r[f"{key}_mean_Pa"] for r in sweep]
-        p_mean, p_std, n = analysis.plateau(g, vals)
-        try:
-            fit = analysis.fit_threshold(g, vals)
+        p_mean, p_std, n = analysis.plateau(g, [r[f"{key}_mean_Pa"] for r in sweep])
+        fit = fits[key]
+        if fit is None:
+            rows.append([label, p_mean, p_std, n, "no fit (too few γ* or non-positive means)", "", "", ""])
+        else:
             rows.append([label, p_mean, p_std, n, fit.gamma_c, fit.gamma_c_se, fit.n, fit.n_se])
-        except ValueError as e:  # too few runs, or non-positive means
-            rows.append([label, p_mean, p_std, n, f"no fit: {e}", "", "", ""])
     out = _table(["stress", "plateau mean (γ* < 1) [Pa]", "std [Pa]", "runs", "γ*_c", "± (bootstrap)",
                   "exponent n", "± (bootstrap)"], rows, left=1)
     ratio = [[r["gamma_star"], r["H_mean_Pa"] / r["sigma_hyd_mean_Pa"]] for r in sweep]

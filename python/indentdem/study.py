@@ -156,8 +156,9 @@ class Study:
             f"{bed['packing_fraction']:.3f}, base force / weight {bed['base_force_over_weight']:.5f}")
         # Longest runs first, so the last to finish is short.
         dt0 = self.cfg.dt_over_zeta
-        todo.sort(key=lambda s: -estimated_steps(self.cfg, s, dt0))
-        work = [estimated_steps(self.cfg, s, dt0) for s in todo]
+        steps = {s.run_id: estimated_steps(self.cfg, s, dt0) for s in todo}
+        todo.sort(key=lambda s: -steps[s.run_id])
+        work = list(steps.values())
         if jobs is None and executor is None:
             jobs = best_layout(work, cores, threads)[0]
         jobs = min(max(1, jobs or cores), max(1, len(todo)))

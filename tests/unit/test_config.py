@@ -9,7 +9,6 @@ import copy
 import math
 import re
 import signal
-from importlib import resources
 
 import pytest
 from click.testing import CliRunner
@@ -118,14 +117,8 @@ def test_paper_speeds_span_0_009_to_5_15_m_s():
 # ----- 2. presets load and round-trip ------------------------------------------------
 
 
-def _has_preset(name: str) -> bool:
-    return resources.files("indentdem.presets").joinpath(f"{name}.toml").is_file()
-
-
 @pytest.mark.parametrize("preset", ["paper", "smoke", "quick"])
 def test_preset_loads_and_round_trips_through_toml(preset, write):
-    if not _has_preset(preset):
-        pytest.skip(f"no preset file {preset}.toml")
     cfg = load_config(preset)
     assert isinstance(cfg, StudyConfig) and cfg.name == preset
     assert validate(parse_toml(cfg.to_toml(), "x")) == cfg

@@ -70,8 +70,12 @@ impl World {
     pub fn stop_met(&self, c: &StopCondition) -> bool {
         match *c {
             StopCondition::AtRest { ke_per_particle, max_speed } => {
+                // Speeds first: while the bed moves, the first fast particle settles it (this
+                // runs every step of a settling stage), and the full energy sum is needed only
+                // when every particle is slow.
                 let n = self.particles.len().max(1) as f64;
-                self.particles.kinetic_energy() / n < ke_per_particle && self.particles.max_speed() < max_speed
+                self.particles.v.iter().all(|v| v.length() < max_speed)
+                    && self.particles.kinetic_energy() / n < ke_per_particle
             }
             StopCondition::ServoDone(w) => self.walls[w].servo.as_ref().is_some_and(|s| s.phase == ServoPhase::Done),
             StopCondition::WallTouched(w) => self.walls[w].enabled && self.walls[w].load.contacts > 0,
