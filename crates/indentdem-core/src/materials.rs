@@ -206,6 +206,11 @@ impl MaterialTable {
         a * self.n as u32 + b
     }
 
+    /// Every parameter set, by the index of [`MaterialTable::pair_index`].
+    pub fn all_params(&self) -> &[ContactParams] {
+        &self.params
+    }
+
     /// Parameters by the index of [`MaterialTable::pair_index`].
     #[inline]
     pub fn by_index(&self, k: u32) -> &ContactParams {

@@ -19,14 +19,15 @@
 //! Every reduction has a fixed order, so results are bitwise identical for any number
 //! of threads.
 
+use crate::contact::batch::LawConsts;
 use crate::contact::{self, kinematics, ContactHistory, PairConst};
 use crate::counters::{Lap, StageCounters};
 use crate::error::{require_finite_vec, require_positive, Error, Result};
 use crate::integrate::{self, Found, Problem};
 use crate::materials::{MaterialTable, WallMaterial};
 use crate::math::Vec3;
-use crate::neighbor::pairs::{PairEval, PairOut};
-use crate::neighbor::{CellGrid, Pair, PairList};
+use crate::neighbor::pair_kernel::{self, PairInputs};
+use crate::neighbor::{CellGrid, Pair, PairKernel, PairList};
 use crate::particles::{ParticleInit, Particles};
 use crate::timestep;
 use crate::walls::{Wall, WallContact, WallLoad, WallShape};
@@ -98,6 +99,10 @@ pub struct World {
     grid: CellGrid,
     wall_index: WallIndex,
     pub(crate) pool: Option<Arc<rayon::ThreadPool>>,
+    /// Which compilation of the pair pass runs (all give the same bits).
+    kernel: PairKernel,
+    /// The particle–particle law's constants by parameter index, for the pair pass.
+    laws: Vec<LawConsts>,
     /// Per-stage timers.
     pub counters: StageCounters,
 }
@@ -138,8 +143,11 @@ impl World {
             grid: CellGrid::default(),
             wall_index: WallIndex::default(),
             pool: None,
+            kernel: PairKernel::best(),
+            laws: Vec::new(),
             counters: StageCounters::default(),
         };
+        world.laws = law_table(&world.materials);
         world.make_grid();
         world.rebuild(true, Vec::new(), Vec::new());
         if !init.allow_overlap {
@@ -182,8 +190,11 @@ impl World {
             grid: CellGrid::default(),
             wall_index: WallIndex::default(),
             pool: None,
+            kernel: PairKernel::best(),
+            laws: Vec::new(),
             counters: StageCounters::default(),
         };
+        world.laws = law_table(&world.materials);
         world.make_grid();
         // Rebuild from the reference positions of the last build, without sorting: the
         // same lists as the uninterrupted run had, so its trajectory continues bitwise.
@@ -275,6 +286,21 @@ impl World {
             Some(p) => p.current_num_threads(),
             None => rayon::current_num_threads(),
         }
+    }
+
+    /// The compilation of the particle–particle pass in use.
+    pub fn pair_kernel(&self) -> PairKernel {
+        self.kernel
+    }
+
+    /// Use another compilation of the particle–particle pass; errors if this CPU cannot
+    /// run it. Results do not depend on it.
+    pub fn set_pair_kernel(&mut self, kernel: PairKernel) -> Result<()> {
+        if !kernel.available() {
+            return Err(Error::invalid("pair kernel", kernel.name(), "is not supported by this CPU"));
+        }
+        self.kernel = kernel;
+        Ok(())
     }
 
     /// Critical time step sqrt(m*/k*) [s] of the paper's Eq 12 for this world: the smallest
@@ -717,32 +743,8 @@ impl World {
 
     fn compute_pairs(&mut self) {
         let p = &self.particles;
-        let mats = &self.materials;
-        let dt = self.cfg.dt;
-        self.pairs.evaluate_all(|pr| {
-            let (i, j) = (pr.i as usize, pr.j as usize);
-            let (ri, rj) = (pr.ri, pr.rj);
-            if !pr.active {
-                let sum = ri + rj;
-                if p.x[i].distance_squared(p.x[j]) > sum * sum {
-                    return PairEval::Untouched;
-                }
-                // First touch (δ ≥ 0): a new record with δ_max = 0.
-                pr.active = true;
-                pr.hist = ContactHistory::default();
-            }
-            let k = kinematics::particle_pair(p.x[i], p.x[j], ri, rj, p.v[i], p.v[j], p.omega[i], p.omega[j]);
-            let out = contact::evaluate_with(mats.by_index(pr.params), &k, &pr.konst, dt, &mut pr.hist);
-            if !out.alive {
-                pr.active = false;
-                pr.hist = ContactHistory::default();
-                return PairEval::Cleared;
-            }
-            let on_i = PairOut { f: out.force, t: k.branch_i.cross(out.tangential) - out.roll_axis * (out.roll * ri) };
-            let on_j =
-                PairOut { f: -out.force, t: k.branch_j.cross(-out.tangential) + out.roll_axis * (out.roll * rj) };
-            PairEval::Contact(on_i, on_j)
-        });
+        let inputs = PairInputs { x: &p.x, v: &p.v, omega: &p.omega, laws: &self.laws, dt: self.cfg.dt };
+        pair_kernel::evaluate_pairs(&mut self.pairs, &inputs, self.kernel);
     }
 
     fn compute_walls(&mut self) {
@@ -853,6 +855,11 @@ impl WallIndex {
         }
         WallIndex { start, entries }
     }
+}
+
+/// The batched law's constants for every parameter set of `mats` (by pair index).
+fn law_table(mats: &MaterialTable) -> Vec<LawConsts> {
+    mats.all_params().iter().map(|p| LawConsts::new(p).expect("particle-particle parameters are tensile")).collect()
 }
 
 /// Fill in what a pair needs besides its history: radii, parameter index, and the

@@ -7,10 +7,14 @@
 //! - [`rolling`]: constant directional rolling torque;
 //! - [`kinematics`]: the one place that computes normal, overlap and relative
 //!   velocities of a contact;
-//! - [`model`]: the composition of the four laws for one contact.
+//! - [`model`]: the composition of the four laws for one contact;
+//! - [`batch`] (with [`lanes`]): the same composition for eight particle pairs at once,
+//!   branch-free, for the vector units.
 
+pub mod batch;
 pub mod damping;
 pub mod kinematics;
+pub mod lanes;
 pub mod model;
 pub mod pasha2014;
 pub mod rolling;

@@ -10,7 +10,6 @@
 
 use crate::contact::{ContactHistory, PairConst};
 use crate::math::Vec3;
-use rayon::prelude::*;
 
 /// One neighbour pair of the list.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -61,23 +60,6 @@ pub struct PairList {
     pub rev_out: Vec<PairOut>,
 }
 
-/// What evaluating a pair produced.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum PairEval {
-    /// No contact record before or after: its outputs stay zero.
-    Untouched,
-    /// The record was deleted this step: its outputs become zero.
-    Cleared,
-    /// A contact: what it exerts on i and on j.
-    Contact(PairOut, PairOut),
-}
-
-/// Scattered writes into `rev_out` from the parallel pair loop. Each pair writes only its
-/// own position `rev_pos[k]`, and `rev_pos` is a permutation, so no two writes alias.
-struct RevWriter(*mut PairOut);
-// SAFETY: see the type's documentation: every index is written by exactly one pair.
-unsafe impl Sync for RevWriter {}
-
 impl PairList {
     /// Build from per-particle pair lists (entry i holds the pairs with first particle i,
     /// sorted by j).
@@ -111,29 +93,6 @@ impl PairList {
     /// Number of pairs with a contact record.
     pub fn active_count(&self) -> usize {
         self.pairs.iter().filter(|p| p.active).count()
-    }
-
-    /// Run `eval` on every pair in parallel; it says what the pair exerts on i and on j.
-    pub fn evaluate_all<F>(&mut self, eval: F)
-    where
-        F: Fn(&mut Pair) -> PairEval + Sync,
-    {
-        let rev = RevWriter(self.rev_out.as_mut_ptr());
-        let rev = &rev;
-        let rev_pos = &self.rev_pos;
-        self.pairs.par_iter_mut().zip(self.fwd_out.par_iter_mut()).enumerate().with_min_len(2048).for_each(
-            |(k, (pair, fwd))| {
-                let (on_i, on_j) = match eval(pair) {
-                    PairEval::Untouched => return, // outputs are zero already
-                    PairEval::Cleared => (PairOut::default(), PairOut::default()),
-                    PairEval::Contact(on_i, on_j) => (on_i, on_j),
-                };
-                *fwd = on_i;
-                // SAFETY: `rev_pos` is a permutation of 0..len (built in `from_rows`), so
-                // this pair is the only writer of this element, and it is in bounds.
-                unsafe { *rev.0.add(rev_pos[k] as usize) = on_j };
-            },
-        );
     }
 
     /// Sum of the outputs on particle `s`: its forward pairs, then its reverse pairs.
