@@ -27,6 +27,7 @@ use crate::integrate::{self, Found, Problem};
 use crate::materials::{MaterialTable, WallMaterial};
 use crate::math::Vec3;
 use crate::neighbor::pair_kernel::{self, PairInputs};
+use crate::neighbor::pairs::BLOCK;
 use crate::neighbor::{CellGrid, Pair, PairKernel, PairList};
 use crate::particles::{ParticleInit, Particles};
 use crate::timestep;
@@ -742,9 +743,9 @@ impl World {
     // ----- forces -----------------------------------------------------------------------
 
     fn compute_pairs(&mut self) {
-        let p = &self.particles;
+        let p = &mut self.particles;
         let inputs = PairInputs { x: &p.x, v: &p.v, omega: &p.omega, laws: &self.laws, dt: self.cfg.dt };
-        pair_kernel::evaluate_pairs(&mut self.pairs, &inputs, self.kernel);
+        pair_kernel::evaluate_pairs(&mut self.pairs, &inputs, &mut p.f, &mut p.torque, self.kernel);
     }
 
     fn compute_walls(&mut self) {
@@ -780,31 +781,54 @@ impl World {
         }
     }
 
-    /// Each particle sums its own contacts in a fixed order (forward pairs, reverse pairs,
-    /// walls in wall order), then takes its second half kick.
+    /// Each block of particles adds the spills of earlier blocks and its wall contacts (in
+    /// wall order) to the sums of its own contacts, then takes the second half kick (the
+    /// fixed order of `neighbor::pairs`).
     fn gather_and_kick(&mut self) -> Found {
         let (dt, g) = (self.cfg.dt, self.cfg.gravity);
         let (pl, walls, wi) = (&self.pairs, &self.walls, &self.wall_index);
         let p = &mut self.particles;
         let (inv_m, inv_i, radius) = (&p.inv_mass, &p.inv_inertia, &p.radius);
-        p.f.par_iter_mut()
-            .zip(p.torque.par_iter_mut())
-            .zip(p.v.par_iter_mut())
-            .zip(p.omega.par_iter_mut())
+        p.f.par_chunks_mut(BLOCK)
+            .zip(p.torque.par_chunks_mut(BLOCK))
+            .zip(p.v.par_chunks_mut(BLOCK))
+            .zip(p.omega.par_chunks_mut(BLOCK))
             .enumerate()
-            .with_min_len(512)
-            .map(|(i, (((f, t), v), w))| {
-                let (mut fs, mut ts) = pl.sum_on(i);
-                for &(wall, idx) in &wi.entries[wi.start[i] as usize..wi.start[i + 1] as usize] {
-                    let c = &walls[wall as usize].contacts[idx as usize];
-                    if c.active {
-                        fs += c.force;
-                        ts += c.torque;
+            .map(|(c, (((f, t), v), w))| {
+                let first = c * BLOCK;
+                for earlier in &pl.spills[..c] {
+                    for s in earlier.to_block(c) {
+                        let local = s.slot as usize - first;
+                        f[local] += s.f;
+                        t[local] += s.t;
                     }
                 }
-                *f = fs;
-                *t = ts;
-                integrate::kick_one(v, w, fs, ts, inv_m[i], inv_i[i], radius[i], dt, g).map(|pb| (i as u32, pb))
+                let mut found = None;
+                for local in 0..f.len() {
+                    let i = first + local;
+                    for &(wall, idx) in &wi.entries[wi.start[i] as usize..wi.start[i + 1] as usize] {
+                        let c = &walls[wall as usize].contacts[idx as usize];
+                        if c.active {
+                            f[local] += c.force;
+                            t[local] += c.torque;
+                        }
+                    }
+                    let problem = integrate::kick_one(
+                        &mut v[local],
+                        &mut w[local],
+                        f[local],
+                        t[local],
+                        inv_m[i],
+                        inv_i[i],
+                        radius[i],
+                        dt,
+                        g,
+                    );
+                    if let Some(pb) = problem {
+                        found = integrate::first_found(found, Some((i as u32, pb)));
+                    }
+                }
+                found
             })
             .reduce(|| None, integrate::first_found)
     }

@@ -1,16 +1,18 @@
 //! The particle–particle force pass: every pair of the list through the batched law
 //! ([`crate::contact::batch`]), eight contacts per call.
 //!
-//! Each chunk of the list first picks its candidates (pairs with a record, and pairs
-//! without one whose spheres touch), packs them eight at a time into lanes, evaluates,
-//! and writes back the histories and both sides' outputs. A pair's result depends only on
-//! its own inputs, so neither the packing nor the thread count changes a bit.
+//! Each block of the list (see [`super::pairs`]) first picks its candidates (pairs with a
+//! record, and pairs without one whose spheres touch), packs them eight at a time into
+//! lanes, evaluates, writes back the histories, and adds each contact to its particles in
+//! pair order (or to the block's spills). A pair's result depends only on its own inputs,
+//! and the sums have a fixed order, so neither the packing nor the thread count changes
+//! a bit.
 //!
 //! The same code is compiled three times: for AVX-512, for AVX2, and portably (whatever
 //! the build target has); [`PairKernel::best`] picks the widest the CPU supports at run
 //! time. All three give identical results (`tests/batched_law_is_the_scalar_law.rs`).
 
-use super::pairs::{Pair, PairList, PairOut};
+use super::pairs::{Pair, PairList, Spill, Spills, BLOCK};
 use crate::contact::batch::{evaluate_lanes, LawConsts, PairLanes};
 use crate::contact::lanes::{L, M, V3, W};
 use crate::math::Vec3;
@@ -86,71 +88,81 @@ pub struct PairInputs<'a> {
     pub dt: f64,
 }
 
-/// Pairs per parallel task (fixed, so the work split does not depend on the thread count;
-/// results would not either).
-const CHUNK: usize = 2048;
-
-/// Scattered writes into `rev_out`. Each pair writes only its own position `rev_pos[k]`,
-/// and `rev_pos` is a permutation, so no two writes alias.
-struct RevWriter(*mut PairOut);
-// SAFETY: see the type's documentation: every index is written by exactly one pair.
-unsafe impl Sync for RevWriter {}
-
 /// Evaluate every pair of `list` with `kernel` (which must be [`PairKernel::available`]).
-pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, kernel: PairKernel) {
+/// `f` and `t` (slot order) receive each particle's sum over the contacts of its own
+/// block [N, N·m]; what goes to later blocks is left in the list's spills (see
+/// [`super::pairs`]).
+pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: &mut [Vec3], kernel: PairKernel) {
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
-    assert_eq!(list.rev_out.len(), list.pairs.len());
-    let rev = RevWriter(list.rev_out.as_mut_ptr());
-    let (rev, rev_pos) = (&rev, &list.rev_pos[..]);
-    list.pairs.par_chunks_mut(CHUNK).zip(list.fwd_out.par_chunks_mut(CHUNK)).enumerate().for_each(
-        |(c, (pairs, fwd))| {
-            let out = Out { fwd, rev, rev_pos: &rev_pos[c * CHUNK..c * CHUNK + pairs.len()] };
-            match kernel {
-                // SAFETY: `available()` was checked above.
-                #[cfg(target_arch = "x86_64")]
-                PairKernel::Avx512 => unsafe { chunk_avx512(pairs, out, inp) },
-                #[cfg(target_arch = "x86_64")]
-                PairKernel::Avx2 => unsafe { chunk_avx2(pairs, out, inp) },
-                _ => chunk(pairs, out, inp),
-            }
-        },
-    );
+    let (n, n_blocks) = (list.particle_count(), list.block_count());
+    assert!(f.len() == n && t.len() == n && list.force.len() == list.pairs.len());
+    let PairList { pairs, fwd_start, force, spills } = list;
+    let (mut pairs, mut force, mut f, mut t) = (&mut pairs[..], &mut force[..], f, t);
+    let mut blocks = Vec::with_capacity(n_blocks);
+    for (b, spills) in spills.iter_mut().enumerate() {
+        let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+        let len = (fwd_start[hi] - fwd_start[lo]) as usize;
+        let (p_b, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
+        let (force_b, force_rest) = std::mem::take(&mut force).split_at_mut(len);
+        let (f_b, f_rest) = std::mem::take(&mut f).split_at_mut(hi - lo);
+        let (t_b, t_rest) = std::mem::take(&mut t).split_at_mut(hi - lo);
+        (pairs, force, f, t) = (p_rest, force_rest, f_rest, t_rest);
+        blocks.push(Block { first: lo, pairs: p_b, force: force_b, f: f_b, t: t_b, spills });
+    }
+    blocks.into_par_iter().for_each(|mut blk| {
+        match kernel {
+            // SAFETY: `available()` was checked above.
+            #[cfg(target_arch = "x86_64")]
+            PairKernel::Avx512 => unsafe { block_avx512(&mut blk, inp) },
+            #[cfg(target_arch = "x86_64")]
+            PairKernel::Avx2 => unsafe { block_avx2(&mut blk, inp) },
+            _ => block(&mut blk, inp),
+        }
+        blk.spills.group(n_blocks);
+    });
 }
 
-/// Where a chunk writes its outputs.
-struct Out<'a> {
-    fwd: &'a mut [PairOut],
-    rev: &'a RevWriter,
-    rev_pos: &'a [u32],
+/// One block's share of the pass: its pairs, their last forces, its particles' sums.
+struct Block<'a> {
+    /// Slot of the block's first particle.
+    first: usize,
+    pairs: &'a mut [Pair],
+    force: &'a mut [Vec3],
+    f: &'a mut [Vec3],
+    t: &'a mut [Vec3],
+    spills: &'a mut Spills,
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-unsafe fn chunk_avx512(pairs: &mut [Pair], out: Out, inp: &PairInputs) {
-    chunk(pairs, out, inp)
+unsafe fn block_avx512(b: &mut Block, inp: &PairInputs) {
+    block(b, inp)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn chunk_avx2(pairs: &mut [Pair], out: Out, inp: &PairInputs) {
-    chunk(pairs, out, inp)
+unsafe fn block_avx2(b: &mut Block, inp: &PairInputs) {
+    block(b, inp)
 }
 
 #[inline(always)]
-fn chunk(pairs: &mut [Pair], mut out: Out, inp: &PairInputs) {
+fn block(b: &mut Block, inp: &PairInputs) {
+    b.f.fill(Vec3::ZERO);
+    b.t.fill(Vec3::ZERO);
+    b.spills.list.clear();
     let x = inp.x;
     let mut idx = [0usize; W];
     let mut n = 0;
-    for k in 0..pairs.len() {
+    for k in 0..b.pairs.len() {
         // Branch-free pick: pairs with a record, and pairs without one whose spheres touch
         // (the law's creation rule; the others are untouched and skipped).
-        let pr = &pairs[k];
+        let pr = &b.pairs[k];
         let sum = pr.ri + pr.rj;
         let d2 = x[pr.i as usize].distance_squared(x[pr.j as usize]);
         idx[n] = k;
         n += usize::from(pr.active | !(d2 > sum * sum));
         if n == W {
-            batch(pairs, &mut out, inp, &idx, W);
+            batch(b, inp, &idx, W);
             n = 0;
         }
     }
@@ -158,14 +170,14 @@ fn chunk(pairs: &mut [Pair], mut out: Out, inp: &PairInputs) {
         for l in n..W {
             idx[l] = idx[0]; // padding lanes repeat a real pair; they are not written back
         }
-        batch(pairs, &mut out, inp, &idx, n);
+        batch(b, inp, &idx, n);
     }
 }
 
 /// Gather the pairs `idx` into lanes, evaluate, and write back the first `n` lanes.
 #[inline(always)]
-fn batch(pairs: &mut [Pair], out: &mut Out, inp: &PairInputs, idx: &[usize; W], n: usize) {
-    let pr: [&Pair; W] = from_fn(|l| &pairs[idx[l]]);
+fn batch(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
+    let pr: [&Pair; W] = from_fn(|l| &b.pairs[idx[l]]);
     let (i, j): ([usize; W], [usize; W]) = (from_fn(|l| pr[l].i as usize), from_fn(|l| pr[l].j as usize));
     let law: [&LawConsts; W] = from_fn(|l| &inp.laws[pr[l].params as usize]);
     let of = |a: &[Vec3], s: &[usize; W]| V3 {
@@ -203,17 +215,24 @@ fn batch(pairs: &mut [Pair], out: &mut Out, inp: &PairInputs, idx: &[usize; W], 
     };
     let r = evaluate_lanes(&lanes, inp.dt);
     let get = |v: &V3, l: usize| Vec3::new(v.x.0[l], v.y.0[l], v.z.0[l]);
+    // Write back and sum in pair order (lanes hold ascending pairs).
     for l in 0..n {
         debug_assert!(r.touching.lane(l));
         let k = idx[l];
-        let pr = &mut pairs[k];
+        let pr = &mut b.pairs[k];
         pr.active = r.active.lane(l);
         pr.hist.delta_max = r.delta_max.0[l];
         pr.hist.spring = get(&r.spring, l);
-        let f = get(&r.force_i, l);
-        out.fwd[k] = PairOut { f, t: get(&r.torque_i, l) };
-        // SAFETY: `rev_pos` is a permutation of 0..len (built in `PairList::from_rows`), so
-        // this pair is the only writer of this element, and it is in bounds.
-        unsafe { *out.rev.0.add(out.rev_pos[k] as usize) = PairOut { f: -f, t: get(&r.torque_j, l) } };
+        let (f, t_i, t_j) = (get(&r.force_i, l), get(&r.torque_i, l), get(&r.torque_j, l));
+        b.force[k] = f;
+        let (i, j) = (pr.i as usize - b.first, pr.j as usize - b.first);
+        b.f[i] += f;
+        b.t[i] += t_i;
+        if j < b.f.len() {
+            b.f[j] += -f;
+            b.t[j] += t_j;
+        } else {
+            b.spills.list.push(Spill { slot: pr.j, f: -f, t: t_j });
+        }
     }
 }

@@ -1,12 +1,18 @@
 //! Half pair list (i < j by storage slot) in CSR order, with each pair's contact
-//! history stored next to it, and per-side output arrays laid out so that every particle
-//! sums its own contacts from two contiguous runs, in a fixed order (no atomics, the
-//! same bits for any thread count).
+//! history stored next to it, and the fixed-order force reduction.
 //!
-//! Outputs: `fwd_out[k]` is what pair k exerts on its first particle i (pair order, so
-//! i's pairs are contiguous); `rev_out[rev_pos[k]]` is what it exerts on j, stored in
-//! j's run of the reverse index. Pairs without a contact record hold zero outputs, so
-//! the gather needs no test (adding +0.0 never changes a sum that starts at +0.0).
+//! Forces are summed without atomics and with the same bits for any thread count. The
+//! particles are cut into blocks of [`BLOCK`] consecutive slots (a constant, not the
+//! thread count). A block's pairs (those whose first particle is in the block) are
+//! evaluated in pair order by one task, which adds each contact to both particles when
+//! both are in the block, and otherwise writes the second particle's share to the
+//! block's spill list. Then every block adds, to its own particles, the spills sent to it
+//! by earlier blocks, in block order and pair order, and then its wall contacts. So each
+//! particle's sum has one fixed order: its own block's contacts in pair order, the other
+//! blocks' spills, the walls.
+//!
+//! `force[k]` keeps the force of pair k on its first particle in the last step (zero
+//! without a contact record), for probes such as the stress bin.
 
 use crate::contact::{ContactHistory, PairConst};
 use crate::math::Vec3;
@@ -32,32 +38,63 @@ pub struct Pair {
     pub konst: PairConst,
 }
 
-/// Force [N] and torque [N·m] a contact exerts on one of its particles in the last step
-/// (zero without a contact record).
+/// Particles per block of the force reduction (see the module documentation).
+pub const BLOCK: usize = 2048;
+
+/// What a contact sends to a particle in a later block: force [N] and torque [N·m].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PairOut {
+pub struct Spill {
+    /// Slot of the particle it acts on.
+    pub slot: u32,
     /// Force [N].
     pub f: Vec3,
     /// Torque [N·m].
     pub t: Vec3,
 }
 
-/// The pair list with its forward (by i) and reverse (by j) indexes and outputs.
+/// The spills of one block, grouped by target block (stably, so pair order is kept).
+#[derive(Clone, Debug, Default)]
+pub struct Spills {
+    /// Spills sorted by target block.
+    pub list: Vec<Spill>,
+    /// `start[c]..start[c + 1]`: the spills to block c.
+    pub start: Vec<u32>,
+}
+
+impl Spills {
+    /// Group `list` by target block (`n_blocks` blocks); a stable sort.
+    pub fn group(&mut self, n_blocks: usize) {
+        self.list.sort_by_key(|s| s.slot as usize / BLOCK);
+        self.start.clear();
+        self.start.resize(n_blocks + 1, 0);
+        for s in &self.list {
+            self.start[s.slot as usize / BLOCK + 1] += 1;
+        }
+        for c in 0..n_blocks {
+            self.start[c + 1] += self.start[c];
+        }
+    }
+
+    /// The spills to block `c`.
+    pub fn to_block(&self, c: usize) -> &[Spill] {
+        match (self.start.get(c), self.start.get(c + 1)) {
+            (Some(&a), Some(&b)) => &self.list[a as usize..b as usize],
+            _ => &[],
+        }
+    }
+}
+
+/// The pair list with its forward (by i) index, last forces and spill buffers.
 #[derive(Clone, Debug, Default)]
 pub struct PairList {
     /// Pairs sorted by (i, j).
     pub pairs: Vec<Pair>,
     /// `fwd_start[i]..fwd_start[i+1]`: pairs whose first particle is i.
     pub fwd_start: Vec<u32>,
-    /// `rev_start[j]..rev_start[j+1]`: positions in `rev_out` of the pairs whose second
-    /// particle is j, ascending by pair index.
-    pub rev_start: Vec<u32>,
-    /// Position of pair k in `rev_out` (a permutation of 0..pairs.len()).
-    pub rev_pos: Vec<u32>,
-    /// Output on the first particle, by pair index.
-    pub fwd_out: Vec<PairOut>,
-    /// Output on the second particle, by reverse position.
-    pub rev_out: Vec<PairOut>,
+    /// Force of each pair on its first particle in the last step [N] (zero without record).
+    pub force: Vec<Vec3>,
+    /// Per block: what its contacts send to later blocks (scratch, reused every step).
+    pub spills: Vec<Spills>,
 }
 
 impl PairList {
@@ -73,21 +110,18 @@ impl PairList {
             pairs.extend(row);
             fwd_start.push(pairs.len() as u32);
         }
-        let mut rev_start = vec![0u32; n + 1];
-        for p in &pairs {
-            rev_start[p.j as usize + 1] += 1;
-        }
-        for j in 0..n {
-            rev_start[j + 1] += rev_start[j];
-        }
-        let mut fill = rev_start.clone();
-        let mut rev_pos = vec![0u32; pairs.len()];
-        for (k, p) in pairs.iter().enumerate() {
-            rev_pos[k] = fill[p.j as usize];
-            fill[p.j as usize] += 1;
-        }
-        let (fwd_out, rev_out) = (vec![PairOut::default(); total], vec![PairOut::default(); total]);
-        PairList { pairs, fwd_start, rev_start, rev_pos, fwd_out, rev_out }
+        let spills = vec![Spills::default(); n.div_ceil(BLOCK)];
+        PairList { pairs, fwd_start, force: vec![Vec3::ZERO; total], spills }
+    }
+
+    /// Number of particles the list was built for.
+    pub fn particle_count(&self) -> usize {
+        self.fwd_start.len().saturating_sub(1)
+    }
+
+    /// Number of blocks of the force reduction.
+    pub fn block_count(&self) -> usize {
+        self.particle_count().div_ceil(BLOCK)
     }
 
     /// Number of pairs with a contact record.
@@ -95,24 +129,8 @@ impl PairList {
         self.pairs.iter().filter(|p| p.active).count()
     }
 
-    /// Sum of the outputs on particle `s`: its forward pairs, then its reverse pairs.
-    #[inline]
-    pub fn sum_on(&self, s: usize) -> (Vec3, Vec3) {
-        let mut f = Vec3::ZERO;
-        let mut t = Vec3::ZERO;
-        for o in &self.fwd_out[self.fwd_start[s] as usize..self.fwd_start[s + 1] as usize] {
-            f += o.f;
-            t += o.t;
-        }
-        for o in &self.rev_out[self.rev_start[s] as usize..self.rev_start[s + 1] as usize] {
-            f += o.f;
-            t += o.t;
-        }
-        (f, t)
-    }
-
     /// Force on the first particle of pair `k` in the last step [N].
     pub fn force_on_i(&self, k: usize) -> Vec3 {
-        self.fwd_out[k].f
+        self.force[k]
     }
 }
