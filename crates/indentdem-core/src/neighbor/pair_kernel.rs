@@ -179,7 +179,14 @@ fn block(b: &mut Block, inp: &PairInputs) {
 fn batch(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
     let pr: [&Pair; W] = from_fn(|l| &b.pairs[idx[l]]);
     let (i, j): ([usize; W], [usize; W]) = (from_fn(|l| pr[l].i as usize), from_fn(|l| pr[l].j as usize));
-    let law: [&LawConsts; W] = from_fn(|l| &inp.laws[pr[l].params as usize]);
+    // One parameter set for the whole batch (one material) is the common case: broadcast.
+    let params0 = pr[0].params;
+    let uniform = pr.iter().all(|p| p.params == params0);
+    let law: [&LawConsts; W] = if uniform {
+        [&inp.laws[params0 as usize]; W]
+    } else {
+        from_fn(|l| &inp.laws[pr[l].params as usize])
+    };
     let of = |a: &[Vec3], s: &[usize; W]| V3 {
         x: L(from_fn(|l| a[s[l]].x)),
         y: L(from_fn(|l| a[s[l]].y)),
