@@ -657,7 +657,9 @@ impl World {
         self.grid.build(&self.x_ref);
         let (grid, x, radius, skin) = (&self.grid, &self.x_ref, &self.particles.radius, self.cfg.skin);
         let (p, mats) = (&self.particles, &self.materials);
-        let rows: Vec<Vec<Pair>> = (0..n)
+        // Neighbours j > i within the cutoff of each particle, sorted; then the rows (those
+        // merged with the carried contacts) are written straight into one allocation.
+        let near: Vec<Vec<u32>> = (0..n)
             .into_par_iter()
             .with_min_len(256)
             .map(|i| {
@@ -671,15 +673,34 @@ impl World {
                     }
                 });
                 near.sort_unstable();
-                let kept_i = &kept[kept_start[i] as usize..kept_start[i + 1] as usize];
-                let mut row = merge_row(i as u32, &near, kept_i);
-                for pr in &mut row {
-                    set_pair_constants(pr, p, mats);
-                }
-                row
+                near
             })
             .collect();
-        self.pairs = PairList::from_rows(rows);
+        let kept_of = |i: usize| &kept[kept_start[i] as usize..kept_start[i + 1] as usize];
+        let lengths: Vec<u32> = (0..n)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|i| {
+                let mut len = 0;
+                merge_row(&near[i], kept_of(i), |_, _| len += 1);
+                len
+            })
+            .collect();
+        self.pairs = PairList::with_row_lengths(&lengths);
+        drop(lengths);
+        self.pairs.fill_rows(|i, row| {
+            let mut m = 0;
+            merge_row(&near[i], kept_of(i), |j, hist| {
+                row[m] = match hist {
+                    Some(h) => Pair { i: i as u32, j, active: true, hist: h, ..Default::default() },
+                    None => Pair { i: i as u32, j, ..Default::default() },
+                };
+                set_pair_constants(&mut row[m], p, mats);
+                m += 1;
+            });
+            debug_assert_eq!(m, row.len());
+        });
+        drop(near);
 
         // Wall candidates: particles within the skin of the wall, plus carried contacts.
         for (w, carried) in self.walls.iter_mut().zip(carried_walls.into_iter().chain(std::iter::repeat_with(Vec::new)))
@@ -897,24 +918,22 @@ fn set_pair_constants(pr: &mut Pair, p: &Particles, mats: &MaterialTable) {
     (pr.ri, pr.rj) = (ri, rj);
 }
 
-/// Merge the grid neighbours `near` (sorted) of particle `i` with its carried contacts
-/// `kept` (sorted by j) into one sorted row of pairs.
-fn merge_row(i: u32, near: &[u32], kept: &[(u32, u32, ContactHistory)]) -> Vec<Pair> {
-    let mut row = Vec::with_capacity(near.len() + kept.len());
+/// Merge the grid neighbours `near` (sorted) of a particle with its carried contacts
+/// `kept` (sorted by j): calls `each(j, carried history)` for every partner, ascending.
+fn merge_row(near: &[u32], kept: &[(u32, u32, ContactHistory)], mut each: impl FnMut(u32, Option<ContactHistory>)) {
     let (mut a, mut b) = (0, 0);
     while a < near.len() || b < kept.len() {
         let ja = near.get(a).copied().unwrap_or(u32::MAX);
         let jb = kept.get(b).map_or(u32::MAX, |k| k.1);
         if jb <= ja {
-            row.push(Pair { i, j: jb, active: true, hist: kept[b].2, ..Default::default() });
+            each(jb, Some(kept[b].2));
             b += 1;
             if ja == jb {
                 a += 1;
             }
         } else {
-            row.push(Pair { i, j: ja, ..Default::default() });
+            each(ja, None);
             a += 1;
         }
     }
-    row
 }

@@ -8,6 +8,8 @@
 //! bitwise selects) and Rust never fuses a multiply and an add, so each lane computes the
 //! same bits as the scalar law whatever the instruction set.
 
+#![allow(clippy::needless_range_loop)] // lane loops index several arrays at once, on purpose
+
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 /// Number of lanes (contacts evaluated together).

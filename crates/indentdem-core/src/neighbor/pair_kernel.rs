@@ -160,7 +160,9 @@ fn block(b: &mut Block, inp: &PairInputs) {
         let sum = pr.ri + pr.rj;
         let d2 = x[pr.i as usize].distance_squared(x[pr.j as usize]);
         idx[n] = k;
-        n += usize::from(pr.active | !(d2 > sum * sum));
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the law's test, NaN included
+        let pick = pr.active | !(d2 > sum * sum);
+        n += usize::from(pick);
         if n == W {
             batch(b, inp, &idx, W);
             n = 0;
@@ -182,11 +184,8 @@ fn batch(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
     // One parameter set for the whole batch (one material) is the common case: broadcast.
     let params0 = pr[0].params;
     let uniform = pr.iter().all(|p| p.params == params0);
-    let law: [&LawConsts; W] = if uniform {
-        [&inp.laws[params0 as usize]; W]
-    } else {
-        from_fn(|l| &inp.laws[pr[l].params as usize])
-    };
+    let law: [&LawConsts; W] =
+        if uniform { [&inp.laws[params0 as usize]; W] } else { from_fn(|l| &inp.laws[pr[l].params as usize]) };
     let of = |a: &[Vec3], s: &[usize; W]| V3 {
         x: L(from_fn(|l| a[s[l]].x)),
         y: L(from_fn(|l| a[s[l]].y)),
@@ -223,9 +222,8 @@ fn batch(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
     let r = evaluate_lanes(&lanes, inp.dt);
     let get = |v: &V3, l: usize| Vec3::new(v.x.0[l], v.y.0[l], v.z.0[l]);
     // Write back and sum in pair order (lanes hold ascending pairs).
-    for l in 0..n {
+    for (l, &k) in idx.iter().enumerate().take(n) {
         debug_assert!(r.touching.lane(l));
-        let k = idx[l];
         let pr = &mut b.pairs[k];
         pr.active = r.active.lane(l);
         pr.hist.delta_max = r.delta_max.0[l];

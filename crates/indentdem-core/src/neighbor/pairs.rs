@@ -16,6 +16,7 @@
 
 use crate::contact::{ContactHistory, PairConst};
 use crate::math::Vec3;
+use rayon::prelude::*;
 
 /// One neighbour pair of the list.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -98,20 +99,40 @@ pub struct PairList {
 }
 
 impl PairList {
-    /// Build from per-particle pair lists (entry i holds the pairs with first particle i,
-    /// sorted by j).
-    pub fn from_rows(rows: Vec<Vec<Pair>>) -> Self {
-        let n = rows.len();
-        let total: usize = rows.iter().map(Vec::len).sum();
-        let mut pairs = Vec::with_capacity(total);
+    /// A list of default pairs whose first particle i has `lengths[i]` pairs (to be
+    /// filled by [`PairList::fill_rows`]).
+    pub fn with_row_lengths(lengths: &[u32]) -> Self {
+        let n = lengths.len();
         let mut fwd_start = Vec::with_capacity(n + 1);
         fwd_start.push(0u32);
-        for row in rows {
-            pairs.extend(row);
-            fwd_start.push(pairs.len() as u32);
+        let mut total = 0u32;
+        for &len in lengths {
+            total = total.checked_add(len).expect("at most 2^32 neighbour pairs");
+            fwd_start.push(total);
         }
+        let total = total as usize;
         let spills = vec![Spills::default(); n.div_ceil(BLOCK)];
-        PairList { pairs, fwd_start, force: vec![Vec3::ZERO; total], spills }
+        PairList { pairs: vec![Pair::default(); total], fwd_start, force: vec![Vec3::ZERO; total], spills }
+    }
+
+    /// Fill every particle's row in parallel: `fill(i, row)` gets the pairs of i.
+    pub fn fill_rows(&mut self, fill: impl Fn(usize, &mut [Pair]) + Sync) {
+        let n = self.particle_count();
+        let starts = &self.fwd_start;
+        let mut rest = &mut self.pairs[..];
+        let mut groups = Vec::with_capacity(n.div_ceil(BLOCK));
+        for lo in (0..n).step_by(BLOCK) {
+            let hi = (lo + BLOCK).min(n);
+            let (group, tail) = std::mem::take(&mut rest).split_at_mut((starts[hi] - starts[lo]) as usize);
+            rest = tail;
+            groups.push((lo, hi, group));
+        }
+        groups.into_par_iter().for_each(|(lo, hi, group)| {
+            let base = starts[lo];
+            for i in lo..hi {
+                fill(i, &mut group[(starts[i] - base) as usize..(starts[i + 1] - base) as usize]);
+            }
+        });
     }
 
     /// Number of particles the list was built for.
