@@ -7,12 +7,13 @@
 //! 3. neighbour-list rebuild if any particle moved more than half the skin since the
 //!    last build, or a wall did, or walls changed (with spatial sorting of the slots);
 //!    contact histories are carried over by particle id;
-//! 4. particle–particle contact forces, one pass over the pair list (in parallel),
-//!    outputs stored next to each pair;
+//! 4. particle–particle contact forces: one pass over the pair list through the batched
+//!    law (`neighbor::pair_kernel`), by blocks of particles in parallel; each block sums
+//!    its own contacts in pair order and spills the rest to later blocks;
 //! 5. particle–wall contact forces, one pass per wall over its candidates;
-//! 6. gather and second half kick, in one pass: every particle sums its own contacts in a
-//!    fixed order (forward pairs, reverse pairs, then walls in wall order) and kicks, with
-//!    the guard (non-finite or runaway velocities);
+//! 6. finish and second half kick, in one pass per block: add the spills of earlier
+//!    blocks (block order, pair order), then the wall contacts (wall order), and kick,
+//!    with the guard (non-finite or runaway velocities);
 //! 7. wall loads, summed serially in candidate order; servo drives read them and set
 //!    their walls' velocities for the next step (`stop` module).
 //!

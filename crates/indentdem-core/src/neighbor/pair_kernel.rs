@@ -116,7 +116,7 @@ pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: 
             PairKernel::Avx512 => unsafe { block_avx512(&mut blk, inp) },
             #[cfg(target_arch = "x86_64")]
             PairKernel::Avx2 => unsafe { block_avx2(&mut blk, inp) },
-            _ => block(&mut blk, inp),
+            _ => block::<false>(&mut blk, inp),
         }
         blk.spills.group(n_blocks);
     });
@@ -136,17 +136,17 @@ struct Block<'a> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
 unsafe fn block_avx512(b: &mut Block, inp: &PairInputs) {
-    block(b, inp)
+    block::<true>(b, inp)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn block_avx2(b: &mut Block, inp: &PairInputs) {
-    block(b, inp)
+    block::<false>(b, inp)
 }
 
 #[inline(always)]
-fn block(b: &mut Block, inp: &PairInputs) {
+fn block<const HW: bool>(b: &mut Block, inp: &PairInputs) {
     b.f.fill(Vec3::ZERO);
     b.t.fill(Vec3::ZERO);
     b.spills.list.clear();
@@ -164,7 +164,7 @@ fn block(b: &mut Block, inp: &PairInputs) {
         let pick = pr.active | !(d2 > sum * sum);
         n += usize::from(pick);
         if n == W {
-            batch(b, inp, &idx, W);
+            batch::<HW>(b, inp, &idx, W);
             n = 0;
         }
     }
@@ -172,13 +172,13 @@ fn block(b: &mut Block, inp: &PairInputs) {
         for l in n..W {
             idx[l] = idx[0]; // padding lanes repeat a real pair; they are not written back
         }
-        batch(b, inp, &idx, n);
+        batch::<HW>(b, inp, &idx, n);
     }
 }
 
 /// Gather the pairs `idx` into lanes, evaluate, and write back the first `n` lanes.
 #[inline(always)]
-fn batch(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
+fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
     let pr: [&Pair; W] = from_fn(|l| &b.pairs[idx[l]]);
     let (i, j): ([usize; W], [usize; W]) = (from_fn(|l| pr[l].i as usize), from_fn(|l| pr[l].j as usize));
     // One parameter set for the whole batch (one material) is the common case: broadcast.
@@ -186,10 +186,13 @@ fn batch(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
     let uniform = pr.iter().all(|p| p.params == params0);
     let law: [&LawConsts; W] =
         if uniform { [&inp.laws[params0 as usize]; W] } else { from_fn(|l| &inp.laws[pr[l].params as usize]) };
-    let of = |a: &[Vec3], s: &[usize; W]| V3 {
-        x: L(from_fn(|l| a[s[l]].x)),
-        y: L(from_fn(|l| a[s[l]].y)),
-        z: L(from_fn(|l| a[s[l]].z)),
+    let of = |a: &[Vec3], s: &[usize; W]| {
+        #[cfg(target_arch = "x86_64")]
+        if HW {
+            // SAFETY: HW is set only in the AVX-512 build; every slot is < a.len().
+            return unsafe { gather3_avx512(a, s) };
+        }
+        V3 { x: L(from_fn(|l| a[s[l]].x)), y: L(from_fn(|l| a[s[l]].y)), z: L(from_fn(|l| a[s[l]].z)) }
     };
     let lanes = PairLanes {
         xi: of(inp.x, &i),
@@ -240,4 +243,27 @@ fn batch(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
             b.spills.list.push(Spill { slot: pr.j, f: -f, t: t_j });
         }
     }
+}
+
+const _: () = assert!(W == 8, "the AVX-512 gather fills one 8-lane register");
+
+/// The three components of `a[s[l]]` for eight slots, by the AVX-512 gather instruction
+/// (the same loads as the portable gather, so the same values).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn gather3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
+    use std::arch::x86_64::*;
+    debug_assert!(s.iter().all(|&k| k < a.len()));
+    let base = a.as_ptr() as *const f64;
+    let idx: [i64; W] = from_fn(|l| 3 * s[l] as i64);
+    let off = _mm512_loadu_si512(idx.as_ptr() as *const _);
+    let one = _mm512_set1_epi64(1);
+    let gx = _mm512_i64gather_pd::<8>(off, base);
+    let off = _mm512_add_epi64(off, one);
+    let gy = _mm512_i64gather_pd::<8>(off, base);
+    let off = _mm512_add_epi64(off, one);
+    let gz = _mm512_i64gather_pd::<8>(off, base);
+    let lane = |v: __m512d| L(std::mem::transmute::<__m512d, [f64; W]>(v));
+    V3 { x: lane(gx), y: lane(gy), z: lane(gz) }
 }
