@@ -25,6 +25,17 @@ fn main() {
     world.run(steps).expect("run");
     let wall = t0.elapsed().as_secs_f64();
     let n = world.particles().len() as f64;
+    let pl = world.pair_list();
+    let spilled: usize = pl.spills.iter().map(|s| s.list.len()).sum();
+    let touching = pl.force.iter().filter(|f| **f != indentdem_core::Vec3::ZERO).count();
+    println!(
+        "{} pairs, {} with a contact record, {} with a force; {} spilled to a later block ({:.1} % of those with a force)",
+        pl.pairs.len(),
+        world.contact_count(),
+        touching,
+        spilled,
+        100.0 * spilled as f64 / touching.max(1) as f64
+    );
     let c = world.counters;
     println!(
         "{} particles, {steps} steps, {threads} threads: {:.3} s, {:.3e} particle-steps/s; \
