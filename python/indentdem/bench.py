@@ -174,13 +174,15 @@ def peak_rss_bytes() -> int:
 
 def run_bench(n_particles: int = PAPER_PARTICLES, steps: int = 2000, threads: int = 0, seed: int = 1,
               zeta: float = 0.4, warmup: int = 200, rebuild: bool = False, bed_file: Path | None = None,
-              tiles: int | None = None) -> dict:
+              tiles: int | None = None, pair_kernel: str | None = None) -> dict:
     """Time ``steps`` steps of the settled bed, or of ``tiles`` copies of it side by side
     (with their contact histories); returns the JSON-able result."""
     sim = settled_bed(n_particles, seed, rebuild=rebuild, threads=threads, bed_file=bed_file)
     if tiles is not None:
         sim = tiled_bed(sim, tiles, threads=threads)
     sim.threads = threads
+    if pair_kernel is not None:
+        sim.pair_kernel = pair_kernel
     sim.dt = zeta * sim.critical_time_step()
     sim.request_rebuild()  # time the bed in this build's memory order
     sim.step(max(warmup, 1))
@@ -195,6 +197,7 @@ def run_bench(n_particles: int = PAPER_PARTICLES, steps: int = 2000, threads: in
         "n_particles": n,
         "steps": steps,
         "threads": sim.threads,
+        "pair_kernel": sim.pair_kernel,
         "dt_s": sim.dt,
         "contacts_per_particle": round(2 * sim.contact_count / n, 4),
         "wall_contacts_per_particle": round(sim.wall_contact_count / n, 4),
@@ -230,6 +233,8 @@ def main_sizes(sizes: list[int], *, n_particles: int, steps: int, **kw) -> None:
                 "--warmup", str(kw.get("warmup", 200))]
         if kw.get("bed_file"):
             args += ["--bed", str(kw["bed_file"])]
+        if kw.get("pair_kernel"):
+            args += ["--pair-kernel", kw["pair_kernel"]]
         out = subprocess.run(args, capture_output=True, text=True)
         if out.returncode != 0:
             raise SystemExit(f"bench at {n} particles failed:\n{out.stderr}")

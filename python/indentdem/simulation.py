@@ -320,6 +320,17 @@ class Simulation:
         self._w.set_threads(int(n))
 
     @property
+    def pair_kernel(self) -> str:
+        """Compilation of the particle–particle pass in use: ``"avx512"``, ``"avx2"`` or
+        ``"portable"``. The widest this CPU runs is chosen at start; all give the same bits,
+        so this only changes the speed."""
+        return self._w.pair_kernel()
+
+    @pair_kernel.setter
+    def pair_kernel(self, name: str) -> None:
+        self._w.set_pair_kernel(str(name))
+
+    @property
     def dt(self) -> float:
         """Time step [s]."""
         return self._w.dt()

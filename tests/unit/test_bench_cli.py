@@ -60,3 +60,17 @@ def test_sizes_print_one_line_per_size(tmp_path):
     assert r.returncode == 0, r.stderr
     lines = [json.loads(ln) for ln in r.stdout.splitlines() if ln.startswith("{")]
     assert [ln["n_particles"] for ln in lines] == [100, 300]
+
+
+def test_every_pair_kernel_gives_the_same_state(tmp_path):
+    """The portable build of the particle-particle pass and the vector builds this CPU has
+    reach the same state bit for bit; an unknown or unsupported kernel is refused."""
+    from indentdem import _core  # noqa: F401  (the binding must be importable)
+
+    portable = _bench(tmp_path, "--threads", "1", "--pair-kernel", "portable")
+    assert portable["pair_kernel"] == "portable"
+    best = _bench(tmp_path, "--threads", "2")
+    assert best["pair_kernel"] in ("avx512", "avx2", "portable")
+    assert best["state_digest"] == portable["state_digest"]
+    result = CliRunner().invoke(main, ["bench", "--pair-kernel", "sse9"], env={"INDENTDEM_CACHE": str(tmp_path)})
+    assert result.exit_code == 2 and "sse9" in result.output

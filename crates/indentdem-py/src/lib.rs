@@ -5,6 +5,7 @@
 use indentdem_core::error::Error;
 use indentdem_core::generate::{self, SizeDistribution};
 use indentdem_core::materials::{Interaction, MaterialTable, WallMaterial};
+use indentdem_core::neighbor::PairKernel;
 use indentdem_core::particles::ParticleInit;
 use indentdem_core::stop::StopCondition;
 use indentdem_core::walls::{PistonServo, ServoPhase, WallShape};
@@ -385,6 +386,15 @@ impl PyWorld {
     }
     fn threads(&self) -> usize {
         self.inner.threads()
+    }
+    fn pair_kernel(&self) -> &'static str {
+        self.inner.pair_kernel().name()
+    }
+    fn set_pair_kernel(&mut self, name: &str) -> PyResult<()> {
+        let kernel = PairKernel::from_name(name).ok_or_else(|| {
+            py_err(Error::invalid("pair_kernel", name, "must be one of 'avx512', 'avx2', 'portable'"))
+        })?;
+        self.inner.set_pair_kernel(kernel).map_err(py_err)
     }
     fn kinetic_energy(&self) -> f64 {
         self.inner.particles().kinetic_energy()
