@@ -766,7 +766,16 @@ impl World {
 
     fn compute_pairs(&mut self) {
         let p = &mut self.particles;
-        let inputs = PairInputs { x: &p.x, v: &p.v, omega: &p.omega, laws: &self.laws, dt: self.cfg.dt };
+        let inputs = PairInputs {
+            x: &p.x,
+            v: &p.v,
+            omega: &p.omega,
+            radius: &p.radius,
+            mass: &p.mass,
+            inv_inertia: &p.inv_inertia,
+            laws: &self.laws,
+            dt: self.cfg.dt,
+        };
         pair_kernel::evaluate_pairs(&mut self.pairs, &inputs, &mut p.f, &mut p.torque, self.kernel);
     }
 
@@ -908,15 +917,10 @@ fn law_table(mats: &MaterialTable) -> Vec<LawConsts> {
     mats.all_params().iter().map(|p| LawConsts::new(p).expect("particle-particle parameters are tensile")).collect()
 }
 
-/// Fill in what a pair needs besides its history: radii, parameter index, and the
-/// constants from R* (paper Eq 5), m* and the rolling lever.
+/// The index of a pair's contact parameters (its other constants, from R* (paper Eq 5),
+/// m* and the rolling lever, are recomputed by the pair pass from the particles).
 fn set_pair_constants(pr: &mut Pair, p: &Particles, mats: &MaterialTable) {
-    let (i, j) = (pr.i as usize, pr.j as usize);
-    let (ri, rj, mi, mj) = (p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
-    pr.params = mats.pair_index(p.material[i], p.material[j]);
-    let lever = ri * p.inv_inertia[i] + rj * p.inv_inertia[j];
-    pr.konst = PairConst::new(mats.by_index(pr.params), ri * rj / (ri + rj), mi * mj / (mi + mj), lever);
-    (pr.ri, pr.rj) = (ri, rj);
+    pr.params = mats.pair_index(p.material[pr.i as usize], p.material[pr.j as usize]);
 }
 
 /// Merge the grid neighbours `near` (sorted) of a particle with its carried contacts

@@ -13,7 +13,7 @@
 //! time. All three give identical results (`tests/batched_law_is_the_scalar_law.rs`).
 
 use super::pairs::{Pair, PairList, Spill, Spills, BLOCK};
-use crate::contact::batch::{evaluate_lanes, LawConsts, PairLanes};
+use crate::contact::batch::{evaluate_lanes, pair_constants, LawConsts, PairLanes};
 use crate::contact::lanes::{L, M, V3, W};
 use crate::math::Vec3;
 use rayon::prelude::*;
@@ -82,6 +82,12 @@ pub struct PairInputs<'a> {
     pub v: &'a [Vec3],
     /// Angular velocities [rad/s].
     pub omega: &'a [Vec3],
+    /// Radii [m].
+    pub radius: &'a [f64],
+    /// Masses [kg].
+    pub mass: &'a [f64],
+    /// Inverse moments of inertia [1/(kg·m²)].
+    pub inv_inertia: &'a [f64],
     /// Law constants by the pair's parameter index.
     pub laws: &'a [LawConsts],
     /// Time step [s].
@@ -157,8 +163,9 @@ fn block<const HW: bool>(b: &mut Block, inp: &PairInputs) {
         // Branch-free pick: pairs with a record, and pairs without one whose spheres touch
         // (the law's creation rule; the others are untouched and skipped).
         let pr = &b.pairs[k];
-        let sum = pr.ri + pr.rj;
-        let d2 = x[pr.i as usize].distance_squared(x[pr.j as usize]);
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        let sum = inp.radius[i] + inp.radius[j];
+        let d2 = x[i].distance_squared(x[j]);
         idx[n] = k;
         #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the law's test, NaN included
         let pick = pr.active | !(d2 > sum * sum);
@@ -194,6 +201,25 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
         }
         V3 { x: L(from_fn(|l| a[s[l]].x)), y: L(from_fn(|l| a[s[l]].y)), z: L(from_fn(|l| a[s[l]].z)) }
     };
+    let of1 = |a: &[f64], s: &[usize; W]| {
+        #[cfg(target_arch = "x86_64")]
+        if HW {
+            // SAFETY: as above.
+            return unsafe { gather1_avx512(a, s) };
+        }
+        L(from_fn(|l| a[s[l]]))
+    };
+    let lw = |get: fn(&LawConsts) -> f64| L(from_fn(|l| get(law[l])));
+    let (r_i, r_j) = (of1(inp.radius, &i), of1(inp.radius, &j));
+    let (f_ce, c_n, c_t, lever) = pair_constants(
+        lw(|c| c.f_ce_per_r),
+        lw(|c| c.beta),
+        lw(|c| c.k_e),
+        lw(|c| c.k_t),
+        (r_i, r_j),
+        (of1(inp.mass, &i), of1(inp.mass, &j)),
+        (of1(inp.inv_inertia, &i), of1(inp.inv_inertia, &j)),
+    );
     let lanes = PairLanes {
         xi: of(inp.x, &i),
         xj: of(inp.x, &j),
@@ -206,8 +232,8 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
             y: L(from_fn(|l| pr[l].hist.spring.y)),
             z: L(from_fn(|l| pr[l].hist.spring.z)),
         },
-        ri: L(from_fn(|l| pr[l].ri)),
-        rj: L(from_fn(|l| pr[l].rj)),
+        ri: r_i,
+        rj: r_j,
         k_p: L(from_fn(|l| law[l].k_p)),
         k_e: L(from_fn(|l| law[l].k_e)),
         inv_k_e: L(from_fn(|l| law[l].inv_k_e)),
@@ -215,10 +241,10 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
         k_t: L(from_fn(|l| law[l].k_t)),
         mu: L(from_fn(|l| law[l].mu)),
         mu_r: L(from_fn(|l| law[l].mu_r)),
-        f_ce: L(from_fn(|l| pr[l].konst.f_ce)),
-        c_n: L(from_fn(|l| pr[l].konst.c_n)),
-        c_t: L(from_fn(|l| pr[l].konst.c_t)),
-        lever: L(from_fn(|l| pr[l].konst.lever)),
+        f_ce,
+        c_n,
+        c_t,
+        lever,
         delta_max: L(from_fn(|l| pr[l].hist.delta_max)),
         active: M::from_bools(from_fn(|l| pr[l].active)),
     };
@@ -266,4 +292,16 @@ unsafe fn gather3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
     let gz = _mm512_i64gather_pd::<8>(off, base);
     let lane = |v: __m512d| L(std::mem::transmute::<__m512d, [f64; W]>(v));
     V3 { x: lane(gx), y: lane(gy), z: lane(gz) }
+}
+
+/// `a[s[l]]` for eight slots, by the AVX-512 gather instruction.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn gather1_avx512(a: &[f64], s: &[usize; W]) -> L {
+    use std::arch::x86_64::*;
+    debug_assert!(s.iter().all(|&k| k < a.len()));
+    let idx: [i64; W] = from_fn(|l| s[l] as i64);
+    let g = _mm512_i64gather_pd::<8>(_mm512_loadu_si512(idx.as_ptr() as *const _), a.as_ptr());
+    L(std::mem::transmute::<__m512d, [f64; W]>(g))
 }

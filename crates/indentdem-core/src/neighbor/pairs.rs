@@ -14,7 +14,7 @@
 //! `force[k]` keeps the force of pair k on its first particle in the last step (zero
 //! without a contact record), for probes such as the stress bin.
 
-use crate::contact::{ContactHistory, PairConst};
+use crate::contact::ContactHistory;
 use crate::math::Vec3;
 use rayon::prelude::*;
 
@@ -29,14 +29,8 @@ pub struct Pair {
     pub active: bool,
     /// Index of the pair's contact parameters in the material table.
     pub params: u32,
-    /// Radius of i [m] (copied here so the loop streams it instead of looking it up).
-    pub ri: f64,
-    /// Radius of j [m].
-    pub rj: f64,
     /// Contact history (δ_max, tangential spring seen from i).
     pub hist: ContactHistory,
-    /// Constants of the pair (pull-off force, dashpots, rolling lever).
-    pub konst: PairConst,
 }
 
 /// Particles per block of the force reduction (see the module documentation).

@@ -52,7 +52,7 @@ impl World {
                 continue;
             }
             // Branch vectors to the mid-overlap point, as the contact law uses them.
-            let (_, _, branch_i, branch_j) = pair_geometry(p.x[i], p.x[j], pr.ri, pr.rj);
+            let (_, _, branch_i, branch_j) = pair_geometry(p.x[i], p.x[j], p.radius[i], p.radius[j]);
             let f_i = self.pairs.force_on_i(k);
             if in_i {
                 add_dyad(&mut sum, branch_i, f_i);
