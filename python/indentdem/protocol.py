@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -146,12 +147,33 @@ def surface_height(sim: Simulation, die_radius: float) -> float:
     return float(np.mean(sorted(best.values())))
 
 
+#: Steps over which the base force of a bed at rest is averaged (on a copy of the bed).
+BASE_FORCE_STEPS = 2000
+
+
+def mean_base_force(sim: Simulation, steps: int = BASE_FORCE_STEPS) -> float:
+    """Mean upward force on the base over the next ``steps`` steps of a copy of ``sim`` [N].
+
+    A bed at rest by the rest criteria still vibrates a little, so the force on the base at
+    one step differs from the weight by Σ m·a_z (about 1 % for the smoke bed); its mean over
+    a couple of thousand steps is the weight the base carries. ``sim`` is not advanced."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "copy.ckpt"
+        sim.save_checkpoint(path)
+        copy = Simulation.load(path, threads=sim.threads)
+    total = 0.0
+    for _ in range(steps):
+        copy.step(1)
+        total += -float(copy.wall(BASE).force[2])
+    return total / steps
+
+
 def bed_summary(sim: Simulation, cfg: StudyConfig) -> dict:
     radius = _die_radius(cfg)
     h = surface_height(sim, radius)
     volume = float(np.sum(4.0 / 3.0 * math.pi * sim.radii**3))
     weight = float(np.sum(sim.masses)) * G
-    base_force = -float(sim.wall(BASE).force[2])
+    base_force = mean_base_force(sim)
     return {
         "particles": sim.n_particles,
         "bed_height_m": h,
@@ -160,6 +182,7 @@ def bed_summary(sim: Simulation, cfg: StudyConfig) -> dict:
         "total_weight_N": weight,
         "base_force_N": base_force,
         "base_force_over_weight": base_force / weight,
+        "base_force_now_N": -float(sim.wall(BASE).force[2]),
         "kinetic_energy_J": sim.kinetic_energy(),
         "max_speed_m_s": sim.max_speed(),
         "contacts_per_particle": 2.0 * sim.contact_count / sim.n_particles,

@@ -67,7 +67,7 @@ def test_prepared_bed_carries_its_weight_on_the_base_within_1_percent(study: Stu
     sim = Simulation.load(study.bed_dir / "bed.ckpt")
     weight = float(np.sum(sim.masses)) * 9.81
     assert bed["total_weight_N"] == pytest.approx(weight, rel=1e-12)
-    assert -sim.wall(0).force[2] == pytest.approx(bed["base_force_N"], rel=1e-12)
+    assert -sim.wall(0).force[2] == pytest.approx(bed["base_force_now_N"], rel=1e-12)
 
 
 def test_piston_reaches_the_target_stress_within_2_percent_and_unloads_to_zero(study: Study):
