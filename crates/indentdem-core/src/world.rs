@@ -28,7 +28,6 @@ use crate::integrate::{self, Found, Problem};
 use crate::materials::{MaterialTable, WallMaterial};
 use crate::math::Vec3;
 use crate::neighbor::pair_kernel::{self, PairInputs};
-use crate::neighbor::pairs::BLOCK;
 use crate::neighbor::{CellGrid, Pair, PairKernel, PairList};
 use crate::particles::{ParticleInit, Particles};
 use crate::timestep;
@@ -820,13 +819,14 @@ impl World {
         let (pl, walls, wi) = (&self.pairs, &self.walls, &self.wall_index);
         let p = &mut self.particles;
         let (inv_m, inv_i, radius) = (&p.inv_mass, &p.inv_inertia, &p.radius);
-        p.f.par_chunks_mut(BLOCK)
-            .zip(p.torque.par_chunks_mut(BLOCK))
-            .zip(p.v.par_chunks_mut(BLOCK))
-            .zip(p.omega.par_chunks_mut(BLOCK))
+        let block = pl.block;
+        p.f.par_chunks_mut(block)
+            .zip(p.torque.par_chunks_mut(block))
+            .zip(p.v.par_chunks_mut(block))
+            .zip(p.omega.par_chunks_mut(block))
             .enumerate()
             .map(|(c, (((f, t), v), w))| {
-                let first = c * BLOCK;
+                let first = c * block;
                 for earlier in &pl.spills[..c] {
                     for s in earlier.to_block(c) {
                         let local = s.slot as usize - first;

@@ -12,7 +12,7 @@
 //! the build target has); [`PairKernel::best`] picks the widest the CPU supports at run
 //! time. All three give identical results (`tests/batched_law_is_the_scalar_law.rs`).
 
-use super::pairs::{Pair, PairList, Spill, Spills, BLOCK};
+use super::pairs::{Pair, PairList, Spill, Spills};
 use crate::contact::batch::{evaluate_lanes, pair_constants, LawConsts, PairLanes};
 use crate::contact::lanes::{L, M, V3, W};
 use crate::math::Vec3;
@@ -100,13 +100,13 @@ pub struct PairInputs<'a> {
 /// [`super::pairs`]).
 pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: &mut [Vec3], kernel: PairKernel) {
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
-    let (n, n_blocks) = (list.particle_count(), list.block_count());
+    let (n, n_blocks, size) = (list.particle_count(), list.block_count(), list.block);
     assert!(f.len() == n && t.len() == n && list.force.len() == list.pairs.len());
-    let PairList { pairs, fwd_start, force, spills } = list;
+    let PairList { pairs, fwd_start, force, spills, .. } = list;
     let (mut pairs, mut force, mut f, mut t) = (&mut pairs[..], &mut force[..], f, t);
     let mut blocks = Vec::with_capacity(n_blocks);
     for (b, spills) in spills.iter_mut().enumerate() {
-        let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+        let (lo, hi) = (b * size, ((b + 1) * size).min(n));
         let len = (fwd_start[hi] - fwd_start[lo]) as usize;
         let (p_b, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
         let (force_b, force_rest) = std::mem::take(&mut force).split_at_mut(len);
@@ -124,7 +124,7 @@ pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: 
             PairKernel::Avx2 => unsafe { block_avx2(&mut blk, inp) },
             _ => block::<false>(&mut blk, inp),
         }
-        blk.spills.group(n_blocks);
+        blk.spills.group(n_blocks, size);
     });
 }
 

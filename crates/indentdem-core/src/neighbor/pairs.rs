@@ -2,8 +2,8 @@
 //! history stored next to it, and the fixed-order force reduction.
 //!
 //! Forces are summed without atomics and with the same bits for any thread count. The
-//! particles are cut into blocks of [`BLOCK`] consecutive slots (a constant, not the
-//! thread count). A block's pairs (those whose first particle is in the block) are
+//! particles are cut into blocks of consecutive slots (a function of the particle count, not the
+//! thread count; [`block_size`]). A block's pairs (those whose first particle is in the block) are
 //! evaluated in pair order by one task, which adds each contact to both particles when
 //! both are in the block, and otherwise writes the second particle's share to the
 //! block's spill list. Then every block adds, to its own particles, the spills sent to it
@@ -33,8 +33,14 @@ pub struct Pair {
     pub hist: ContactHistory,
 }
 
-/// Particles per block of the force reduction (see the module documentation).
-pub const BLOCK: usize = 2048;
+/// Particles per block of the force reduction for `n` particles (see the module
+/// documentation): the largest power of two ≤ n/8, between 256 and 2048, so that a small
+/// bed still has at least 8 blocks for the threads. A function of `n` only, never of the
+/// thread count.
+pub fn block_size(n: usize) -> usize {
+    let target = (n / 8).max(256);
+    (1usize << target.ilog2()).min(2048)
+}
 
 /// What a contact sends to a particle in a later block: force [N] and torque [N·m].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -57,13 +63,13 @@ pub struct Spills {
 }
 
 impl Spills {
-    /// Group `list` by target block (`n_blocks` blocks); a stable sort.
-    pub fn group(&mut self, n_blocks: usize) {
-        self.list.sort_by_key(|s| s.slot as usize / BLOCK);
+    /// Group `list` by target block (`n_blocks` blocks of `block` slots); a stable sort.
+    pub fn group(&mut self, n_blocks: usize, block: usize) {
+        self.list.sort_by_key(|s| s.slot as usize / block);
         self.start.clear();
         self.start.resize(n_blocks + 1, 0);
         for s in &self.list {
-            self.start[s.slot as usize / BLOCK + 1] += 1;
+            self.start[s.slot as usize / block + 1] += 1;
         }
         for c in 0..n_blocks {
             self.start[c + 1] += self.start[c];
@@ -90,6 +96,8 @@ pub struct PairList {
     pub force: Vec<Vec3>,
     /// Per block: what its contacts send to later blocks (scratch, reused every step).
     pub spills: Vec<Spills>,
+    /// Particles per block ([`block_size`] of the particle count).
+    pub block: usize,
 }
 
 impl PairList {
@@ -105,8 +113,9 @@ impl PairList {
             fwd_start.push(total);
         }
         let total = total as usize;
-        let spills = vec![Spills::default(); n.div_ceil(BLOCK)];
-        PairList { pairs: vec![Pair::default(); total], fwd_start, force: vec![Vec3::ZERO; total], spills }
+        let block = block_size(n);
+        let spills = vec![Spills::default(); n.div_ceil(block)];
+        PairList { pairs: vec![Pair::default(); total], fwd_start, force: vec![Vec3::ZERO; total], spills, block }
     }
 
     /// Fill every particle's row in parallel: `fill(i, row)` gets the pairs of i.
@@ -114,9 +123,10 @@ impl PairList {
         let n = self.particle_count();
         let starts = &self.fwd_start;
         let mut rest = &mut self.pairs[..];
-        let mut groups = Vec::with_capacity(n.div_ceil(BLOCK));
-        for lo in (0..n).step_by(BLOCK) {
-            let hi = (lo + BLOCK).min(n);
+        let block = self.block.max(1);
+        let mut groups = Vec::with_capacity(n.div_ceil(block));
+        for lo in (0..n).step_by(block) {
+            let hi = (lo + block).min(n);
             let (group, tail) = std::mem::take(&mut rest).split_at_mut((starts[hi] - starts[lo]) as usize);
             rest = tail;
             groups.push((lo, hi, group));
@@ -136,7 +146,7 @@ impl PairList {
 
     /// Number of blocks of the force reduction.
     pub fn block_count(&self) -> usize {
-        self.particle_count().div_ceil(BLOCK)
+        self.particle_count().div_ceil(self.block.max(1))
     }
 
     /// Number of pairs with a contact record.
