@@ -272,6 +272,7 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
 }
 
 const _: () = assert!(W == 8, "the AVX-512 gather fills one 8-lane register");
+const _: () = assert!(std::mem::size_of::<Vec3>() == 24, "gather3_avx512 reads Vec3 as three packed f64");
 
 /// The three components of `a[s[l]]` for eight slots, by the AVX-512 gather instruction
 /// (the same loads as the portable gather, so the same values).
