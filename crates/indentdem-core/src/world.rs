@@ -691,11 +691,10 @@ impl World {
         self.pairs.fill_rows(|i, row| {
             let mut m = 0;
             merge_row(&near[i], kept_of(i), |j, hist| {
-                row[m] = match hist {
-                    Some(h) => Pair { i: i as u32, j, active: true, hist: h, ..Default::default() },
-                    None => Pair { i: i as u32, j, ..Default::default() },
-                };
-                set_pair_constants(&mut row[m], p, mats);
+                // The pair's other constants (from R*, paper Eq 5, m* and the rolling lever)
+                // are recomputed by the pair pass from the particles.
+                let params = mats.pair_index(p.material[i], p.material[j as usize]);
+                row[m] = Pair { i: i as u32, j, active: hist.is_some(), params, hist: hist.unwrap_or_default() };
                 m += 1;
             });
             debug_assert_eq!(m, row.len());
@@ -915,12 +914,6 @@ impl WallIndex {
 /// The batched law's constants for every parameter set of `mats` (by pair index).
 fn law_table(mats: &MaterialTable) -> Vec<LawConsts> {
     mats.all_params().iter().map(|p| LawConsts::new(p).expect("particle-particle parameters are tensile")).collect()
-}
-
-/// The index of a pair's contact parameters (its other constants, from R* (paper Eq 5),
-/// m* and the rolling lever, are recomputed by the pair pass from the particles).
-fn set_pair_constants(pr: &mut Pair, p: &Particles, mats: &MaterialTable) {
-    pr.params = mats.pair_index(p.material[pr.i as usize], p.material[pr.j as usize]);
 }
 
 /// Merge the grid neighbours `near` (sorted) of a particle with its carried contacts

@@ -148,29 +148,23 @@ impl M {
     }
 }
 
-impl BitAnd for M {
-    type Output = M;
-    #[inline(always)]
-    fn bitand(self, b: M) -> M {
-        let mut r = [0u64; W];
-        for k in 0..W {
-            r[k] = self.0[k] & b.0[k];
+macro_rules! maskwise {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for M {
+            type Output = M;
+            #[inline(always)]
+            fn $f(self, b: M) -> M {
+                let mut r = [0u64; W];
+                for k in 0..W {
+                    r[k] = self.0[k] $op b.0[k];
+                }
+                M(r)
+            }
         }
-        M(r)
-    }
+    };
 }
-
-impl BitOr for M {
-    type Output = M;
-    #[inline(always)]
-    fn bitor(self, b: M) -> M {
-        let mut r = [0u64; W];
-        for k in 0..W {
-            r[k] = self.0[k] | b.0[k];
-        }
-        M(r)
-    }
-}
+maskwise!(BitAnd, bitand, &);
+maskwise!(BitOr, bitor, |);
 
 impl Not for M {
     type Output = M;
