@@ -38,6 +38,18 @@ def reference(tmp_path_factory) -> Path:
     return s.out
 
 
+@pytest.fixture(scope="module")
+def cli_study_s(tmp_path_factory) -> float:
+    """Wall time (s) of the uninterrupted smoke study through the command line, as the
+    kill test runs it; the kill moments are drawn in proportion to it, so they fall
+    throughout the study on a fast machine and a slow one alike."""
+    t0 = time.monotonic()
+    out = tmp_path_factory.mktemp("timed") / "results"
+    subprocess.run([*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in SETS), "--out", str(out),
+                    "--jobs", "2"], check=True, capture_output=True, timeout=300)
+    return time.monotonic() - t0
+
+
 def assert_every_file_whole(out: Path) -> None:
     """Each results file parses completely (temporary files of an interrupted write aside)."""
     for f in out.rglob("*"):
@@ -57,25 +69,28 @@ def assert_every_file_whole(out: Path) -> None:
             ET.parse(f)
 
 
-def test_sigkill_at_ten_random_moments_loses_nothing(reference, tmp_path):
+def test_sigkill_at_ten_random_moments_loses_nothing(reference, cli_study_s, tmp_path):
     """Ten kills at random moments (seeded), each followed by a resume that is killed
-    again; every file is whole after every kill, and the final summary equals the
-    uninterrupted one."""
+    again; every file is whole after every kill, kills land both in the bed's
+    preparation and after it, and the final summary equals the uninterrupted one."""
     rng = random.Random(2026)
     out = tmp_path / "killed"
     args = [*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in SETS), "--out", str(out), "--jobs", "2"]
-    kills = 0
+    kills = {"bed": 0, "after the bed": 0}
     for _ in range(10):
         p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-        time.sleep(rng.uniform(0.8, 4.0))
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGKILL)
-            kills += 1
+        # a resume spends its first ~0.4 s starting up; then on average a tenth of the study
+        time.sleep(0.4 + rng.uniform(0.0, 0.2) * cli_study_s)
+        if p.poll() is not None:
+            assert p.returncode == 0
+            break  # the study finished before this kill
+        os.killpg(p.pid, signal.SIGKILL)
         p.wait()
+        kills["after the bed" if (out / "bed" / "bed.json").exists() else "bed"] += 1
         if (out / "config.toml").exists():
             assert_every_file_whole(out)
             args = [*CLI, "run", "--resume", str(out), "--jobs", "2"]
-    assert kills >= 8  # most trials really were killed mid-study
+    assert kills["bed"] >= 2 and kills["after the bed"] >= 2, kills  # kills really fell throughout the study
     r = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert physics(out) == physics(reference)
