@@ -137,6 +137,16 @@ impl M {
     pub fn lane(self, k: usize) -> bool {
         self.0[k] != 0
     }
+    /// The lanes as bits (bit k = lane k), for reading lanes one by one after the batch
+    /// (reading a lane out of the mask's memory right after it was stored whole stalls).
+    #[inline(always)]
+    pub fn bits(self) -> u32 {
+        let mut r = 0;
+        for k in 0..W {
+            r |= u32::from(self.0[k] != 0) << k;
+        }
+        r
+    }
     /// Mask from eight booleans.
     #[inline(always)]
     pub fn from_bools(b: [bool; W]) -> M {

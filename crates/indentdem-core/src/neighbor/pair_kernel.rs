@@ -251,10 +251,11 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
     let r = evaluate_lanes(&lanes, inp.dt);
     let get = |v: &V3, l: usize| Vec3::new(v.x.0[l], v.y.0[l], v.z.0[l]);
     // Write back and sum in pair order (lanes hold ascending pairs).
+    let active = r.active.bits();
     for (l, &k) in idx.iter().enumerate().take(n) {
         debug_assert!(r.touching.lane(l));
         let pr = &mut b.pairs[k];
-        pr.active = r.active.lane(l);
+        pr.active = (active >> l) & 1 != 0;
         pr.hist.delta_max = r.delta_max.0[l];
         pr.hist.spring = get(&r.spring, l);
         let (f, t_i, t_j) = (get(&r.force_i, l), get(&r.torque_i, l), get(&r.torque_j, l));

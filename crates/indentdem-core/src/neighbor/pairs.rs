@@ -60,12 +60,14 @@ pub struct Spills {
     pub list: Vec<Spill>,
     /// `start[c]..start[c + 1]`: the spills to block c.
     pub start: Vec<u32>,
+    /// Scratch of the grouping (reused every step).
+    unsorted: Vec<Spill>,
 }
 
 impl Spills {
-    /// Group `list` by target block (`n_blocks` blocks of `block` slots); a stable sort.
+    /// Group `list` by target block (`n_blocks` blocks of `block` slots); a stable
+    /// counting sort.
     pub fn group(&mut self, n_blocks: usize, block: usize) {
-        self.list.sort_by_key(|s| s.slot as usize / block);
         self.start.clear();
         self.start.resize(n_blocks + 1, 0);
         for s in &self.list {
@@ -74,6 +76,18 @@ impl Spills {
         for c in 0..n_blocks {
             self.start[c + 1] += self.start[c];
         }
+        std::mem::swap(&mut self.list, &mut self.unsorted);
+        self.list.clear();
+        self.list.resize(self.unsorted.len(), Spill::default());
+        // start[c] serves as block c's cursor, ending at its end, which is start[c + 1]...
+        for s in &self.unsorted {
+            let at = &mut self.start[s.slot as usize / block];
+            self.list[*at as usize] = *s;
+            *at += 1;
+        }
+        // ...so shifting by one restores the starts.
+        self.start.copy_within(0..n_blocks, 1);
+        self.start[0] = 0;
     }
 
     /// The spills to block `c`.
