@@ -39,15 +39,18 @@ def reference(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def cli_study_s(tmp_path_factory) -> float:
-    """Wall time (s) of the uninterrupted smoke study through the command line, as the
-    kill test runs it; the kill moments are drawn in proportion to it, so they fall
-    throughout the study on a fast machine and a slow one alike."""
+def cli_timing(tmp_path_factory) -> tuple[float, float]:
+    """Wall times (s) of starting the command line (importing it) and of the uninterrupted
+    smoke study through it, as the kill test runs it; the kill moments are drawn from them,
+    so they fall throughout the study on a fast machine and a slow one alike."""
+    t0 = time.monotonic()
+    subprocess.run([sys.executable, "-c", "import indentdem.cli"], check=True, timeout=120)
+    startup = time.monotonic() - t0
     t0 = time.monotonic()
     out = tmp_path_factory.mktemp("timed") / "results"
     subprocess.run([*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in SETS), "--out", str(out),
                     "--jobs", "2"], check=True, capture_output=True, timeout=300)
-    return time.monotonic() - t0
+    return startup, time.monotonic() - t0
 
 
 def assert_every_file_whole(out: Path) -> None:
@@ -69,24 +72,31 @@ def assert_every_file_whole(out: Path) -> None:
             ET.parse(f)
 
 
-def test_sigkill_at_ten_random_moments_loses_nothing(reference, cli_study_s, tmp_path):
+def test_sigkill_at_ten_random_moments_loses_nothing(reference, cli_timing, tmp_path):
     """Ten kills at random moments (seeded), each followed by a resume that is killed
-    again; every file is whole after every kill, kills land both in the bed's
-    preparation and after it, and the final summary equals the uninterrupted one."""
+    again, five while the bed is prepared and five after it; every file is whole after
+    every kill, and the final summary equals the uninterrupted one."""
     rng = random.Random(2026)
     out = tmp_path / "killed"
+    bed_done = out / "bed" / "bed.json"
     args = [*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in SETS), "--out", str(out), "--jobs", "2"]
+    startup, study = cli_timing
     kills = {"bed": 0, "after the bed": 0}
-    for _ in range(10):
+    for trial in range(10):
         p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-        # a resume spends its first ~0.4 s starting up; then on average a tenth of the study
-        time.sleep(0.4 + rng.uniform(0.0, 0.2) * cli_study_s)
-        if p.poll() is not None:
-            assert p.returncode == 0
-            break  # the study finished before this kill
-        os.killpg(p.pid, signal.SIGKILL)
+        if trial < 5:
+            # past the start-up, a little of the bed's preparation (a third of the study)
+            time.sleep(startup + rng.uniform(0.0, 0.08) * study)
+        else:
+            deadline = time.monotonic() + 300
+            while not bed_done.exists() and p.poll() is None:
+                assert time.monotonic() < deadline, "the bed was never prepared"
+                time.sleep(0.02)
+            time.sleep(rng.uniform(0.0, 0.1) * study)
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            kills["after the bed" if bed_done.exists() else "bed"] += 1
         p.wait()
-        kills["after the bed" if (out / "bed" / "bed.json").exists() else "bed"] += 1
         if (out / "config.toml").exists():
             assert_every_file_whole(out)
             args = [*CLI, "run", "--resume", str(out), "--jobs", "2"]
