@@ -127,6 +127,7 @@ impl World {
             }
         }
         let n = particles.len();
+        let laws = law_table(&materials);
         let mut world = World {
             cfg,
             particles,
@@ -145,10 +146,9 @@ impl World {
             wall_index: WallIndex::default(),
             pool: None,
             kernel: PairKernel::best(),
-            laws: Vec::new(),
+            laws,
             counters: StageCounters::default(),
         };
-        world.laws = law_table(&world.materials);
         world.make_grid();
         world.rebuild(true, Vec::new(), Vec::new());
         if !init.allow_overlap {
@@ -174,6 +174,7 @@ impl World {
         carried_walls: Vec<Vec<(u32, ContactHistory)>>,
     ) -> Result<Self> {
         cfg.validate()?;
+        let laws = law_table(&materials);
         let mut world = World {
             cfg,
             particles,
@@ -192,10 +193,9 @@ impl World {
             wall_index: WallIndex::default(),
             pool: None,
             kernel: PairKernel::best(),
-            laws: Vec::new(),
+            laws,
             counters: StageCounters::default(),
         };
-        world.laws = law_table(&world.materials);
         world.make_grid();
         // Rebuild from the reference positions of the last build, without sorting: the
         // same lists as the uninterrupted run had, so its trajectory continues bitwise.

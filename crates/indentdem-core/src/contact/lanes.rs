@@ -25,25 +25,28 @@ pub struct L(pub [f64; W]);
 #[repr(C, align(64))]
 pub struct M(pub [u64; W]);
 
+/// `impl $tr for $ty` lane by lane (`$zero`: the element type's zero).
 macro_rules! lanewise {
-    ($tr:ident, $f:ident, $op:tt) => {
-        impl $tr for L {
-            type Output = L;
+    ($ty:ident, $zero:expr, $tr:ident, $f:ident, $op:tt) => {
+        impl $tr for $ty {
+            type Output = $ty;
             #[inline(always)]
-            fn $f(self, b: L) -> L {
-                let mut r = [0.0; W];
+            fn $f(self, b: $ty) -> $ty {
+                let mut r = [$zero; W];
                 for k in 0..W {
                     r[k] = self.0[k] $op b.0[k];
                 }
-                L(r)
+                $ty(r)
             }
         }
     };
 }
-lanewise!(Add, add, +);
-lanewise!(Sub, sub, -);
-lanewise!(Mul, mul, *);
-lanewise!(Div, div, /);
+lanewise!(L, 0.0, Add, add, +);
+lanewise!(L, 0.0, Sub, sub, -);
+lanewise!(L, 0.0, Mul, mul, *);
+lanewise!(L, 0.0, Div, div, /);
+lanewise!(M, 0u64, BitAnd, bitand, &);
+lanewise!(M, 0u64, BitOr, bitor, |);
 
 impl Neg for L {
     type Output = L;
@@ -157,24 +160,6 @@ impl M {
         M(r)
     }
 }
-
-macro_rules! maskwise {
-    ($tr:ident, $f:ident, $op:tt) => {
-        impl $tr for M {
-            type Output = M;
-            #[inline(always)]
-            fn $f(self, b: M) -> M {
-                let mut r = [0u64; W];
-                for k in 0..W {
-                    r[k] = self.0[k] $op b.0[k];
-                }
-                M(r)
-            }
-        }
-    };
-}
-maskwise!(BitAnd, bitand, &);
-maskwise!(BitOr, bitor, |);
 
 impl Not for M {
     type Output = M;

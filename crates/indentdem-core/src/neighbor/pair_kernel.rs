@@ -102,12 +102,11 @@ pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: 
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
     let (n, n_blocks, size) = (list.particle_count(), list.block_count(), list.block);
     assert!(f.len() == n && t.len() == n && list.force.len() == list.pairs.len());
-    let PairList { pairs, fwd_start, force, spills, .. } = list;
+    let bounds = list.blocks();
+    let PairList { pairs, force, spills, .. } = list;
     let (mut pairs, mut force, mut f, mut t) = (&mut pairs[..], &mut force[..], f, t);
     let mut blocks = Vec::with_capacity(n_blocks);
-    for (b, spills) in spills.iter_mut().enumerate() {
-        let (lo, hi) = (b * size, ((b + 1) * size).min(n));
-        let len = (fwd_start[hi] - fwd_start[lo]) as usize;
+    for ((lo, hi, len), spills) in bounds.into_iter().zip(spills.iter_mut()) {
         let (p_b, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
         let (force_b, force_rest) = std::mem::take(&mut force).split_at_mut(len);
         let (f_b, f_rest) = std::mem::take(&mut f).split_at_mut(hi - lo);

@@ -132,16 +132,26 @@ impl PairList {
         PairList { pairs: vec![Pair::default(); total], fwd_start, force: vec![Vec3::ZERO; total], spills, block }
     }
 
+    /// Each block in order: the slots `lo..hi` of its particles and its number of pairs.
+    pub fn blocks(&self) -> Vec<(usize, usize, usize)> {
+        let (n, block) = (self.particle_count(), self.block.max(1));
+        (0..n)
+            .step_by(block)
+            .map(|lo| {
+                let hi = (lo + block).min(n);
+                (lo, hi, (self.fwd_start[hi] - self.fwd_start[lo]) as usize)
+            })
+            .collect()
+    }
+
     /// Fill every particle's row in parallel: `fill(i, row)` gets the pairs of i.
     pub fn fill_rows(&mut self, fill: impl Fn(usize, &mut [Pair]) + Sync) {
-        let n = self.particle_count();
+        let blocks = self.blocks();
         let starts = &self.fwd_start;
         let mut rest = &mut self.pairs[..];
-        let block = self.block.max(1);
-        let mut groups = Vec::with_capacity(n.div_ceil(block));
-        for lo in (0..n).step_by(block) {
-            let hi = (lo + block).min(n);
-            let (group, tail) = std::mem::take(&mut rest).split_at_mut((starts[hi] - starts[lo]) as usize);
+        let mut groups = Vec::with_capacity(blocks.len());
+        for (lo, hi, len) in blocks {
+            let (group, tail) = std::mem::take(&mut rest).split_at_mut(len);
             rest = tail;
             groups.push((lo, hi, group));
         }
