@@ -9,7 +9,8 @@ pub struct StageCounters {
     pub steps: u64,
     /// Neighbour-list rebuilds (grid, pair list, wall candidates, spatial sort).
     pub rebuilds: u64,
-    /// First half kick and drift.
+    /// First half kick and drift, and the walls' advance (the kick and drift are counted
+    /// in `gather_ns` when the previous step's last pass did them ahead).
     pub integrate_ns: u64,
     /// Neighbour-list rebuilds.
     pub neighbor_ns: u64,
@@ -17,7 +18,8 @@ pub struct StageCounters {
     pub pairs_ns: u64,
     /// Particle–wall contact forces and wall loads.
     pub walls_ns: u64,
-    /// Summing contact forces per particle, the second half kick and the wall loads.
+    /// Summing contact forces per particle, the second half kick and the wall loads (and
+    /// the next step's first half kick and drift, when done ahead).
     pub gather_ns: u64,
 }
 

@@ -33,6 +33,49 @@ fn first(a: Found, b: Found) -> Found {
 
 const MIN_LEN: usize = 1024;
 
+/// The half kick of one particle with force `f` [N] and torque `t` [N·m]: the velocity
+/// increment ½Δt·(f/m + g) [m/s] and the angular one ½Δt·τ/I [rad/s] (`half` = ½Δt [s]).
+/// Both half kicks of a step add these same values, so a pass that does the second half
+/// kick of one step and the first of the next gives the bits of two passes.
+#[inline(always)]
+pub fn half_kick(f: Vec3, t: Vec3, inv_m: f64, inv_i: f64, half: f64, g: Vec3) -> (Vec3, Vec3) {
+    (half * (f * inv_m + g), half * t * inv_i)
+}
+
+/// The guard after a drift: a non-finite state, or a centre outside `[lo, hi]`.
+#[inline(always)]
+pub fn drift_problem(x: Vec3, v: Vec3, w: Vec3, lo: Vec3, hi: Vec3) -> Option<Problem> {
+    // One comparison chain catches both: NaN fails every comparison.
+    let inside = x.cmpge(lo).all() && x.cmple(hi).all();
+    if inside && (v.element_sum() + w.element_sum()).is_finite() {
+        None
+    } else if !(is_finite(x) && is_finite(v) && is_finite(w)) {
+        Some(Problem::NonFinite)
+    } else {
+        Some(Problem::LeftDomain)
+    }
+}
+
+/// The guard after the second half kick: non-finite velocities, or a particle of radius
+/// `radius` [m] that would move more than half its radius in one step of `dt` [s].
+#[inline(always)]
+pub fn kick_problem(v: Vec3, w: Vec3, radius: f64, dt: f64) -> Option<Problem> {
+    let speed2 = v.length_squared();
+    if speed2 * dt * dt <= 0.25 * radius * radius && w.element_sum().is_finite() {
+        None
+    } else if !(is_finite(v) && is_finite(w)) {
+        Some(Problem::NonFinite)
+    } else {
+        Some(Problem::Runaway)
+    }
+}
+
+/// Kinetic energy of one particle, translational + rotational [J].
+#[inline(always)]
+pub fn kinetic_energy(mass: f64, inv_inertia: f64, v: Vec3, w: Vec3) -> f64 {
+    0.5 * mass * v.length_squared() + 0.5 * w.length_squared() / inv_inertia
+}
+
 /// First half kick and drift. Returns the largest squared displacement since the last
 /// neighbour-list build [m²] and the first particle that is non-finite or outside `[lo, hi]`.
 pub fn kick_drift(p: &mut Particles, x_ref: &[Vec3], dt: f64, g: Vec3, lo: Vec3, hi: Vec3) -> (f64, Found) {
@@ -44,50 +87,13 @@ pub fn kick_drift(p: &mut Particles, x_ref: &[Vec3], dt: f64, g: Vec3, lo: Vec3,
         .enumerate()
         .with_min_len(MIN_LEN)
         .map(|(s, ((x, v), w))| {
-            *v += half * (f[s] * inv_m[s] + g);
-            *w += half * torque[s] * inv_i[s];
+            let (dv, dw) = half_kick(f[s], torque[s], inv_m[s], inv_i[s], half, g);
+            *v += dv;
+            *w += dw;
             *x += dt * *v;
-            // One comparison chain catches both: NaN fails every comparison.
-            let inside = x.cmpge(lo).all() && x.cmple(hi).all();
-            let bad = if inside && (v.element_sum() + w.element_sum()).is_finite() {
-                None
-            } else if !(is_finite(*x) && is_finite(*v) && is_finite(*w)) {
-                Some((s as u32, Problem::NonFinite))
-            } else {
-                Some((s as u32, Problem::LeftDomain))
-            };
-            (x.distance_squared(x_ref[s]), bad)
+            (x.distance_squared(x_ref[s]), drift_problem(*x, *v, *w, lo, hi).map(|pb| (s as u32, pb)))
         })
         .reduce(|| (0.0, None), |a, b| (a.0.max(b.0), first(a.1, b.1)))
-}
-
-/// Second half kick of one particle with its new force `f` [N] and torque `t` [N·m];
-/// returns a problem if its velocities are non-finite or it would move more than half its
-/// radius in one step.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn kick_one(
-    v: &mut Vec3,
-    w: &mut Vec3,
-    f: Vec3,
-    t: Vec3,
-    inv_m: f64,
-    inv_i: f64,
-    radius: f64,
-    dt: f64,
-    g: Vec3,
-) -> Option<Problem> {
-    let half = 0.5 * dt;
-    *v += half * (f * inv_m + g);
-    *w += half * t * inv_i;
-    let speed2 = v.length_squared();
-    if speed2 * dt * dt <= 0.25 * radius * radius && w.element_sum().is_finite() {
-        None
-    } else if !(is_finite(*v) && is_finite(*w)) {
-        Some(Problem::NonFinite)
-    } else {
-        Some(Problem::Runaway)
-    }
 }
 
 /// Combine two findings, keeping the lowest slot (an exact, order-free reduction).

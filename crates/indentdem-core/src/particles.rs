@@ -3,7 +3,9 @@
 //! its row in every array the user sees.
 
 use crate::error::{require_finite_vec, require_positive, Error, Result};
+use crate::integrate::kinetic_energy;
 use crate::math::Vec3;
+use crate::neighbor::pairs::block_size;
 use serde::{Deserialize, Serialize};
 
 /// All per-particle state, one entry per storage slot (SI units).
@@ -166,12 +168,19 @@ impl Particles {
         out
     }
 
-    /// Total kinetic energy, translational + rotational [J] (summed in slot order).
+    /// Total kinetic energy, translational + rotational [J]: summed in slot order within
+    /// blocks of [`block_size`] slots, then over the blocks in order (the order in which the
+    /// step's last pass sums it for [`crate::stop::StopCondition::AtRest`], so both agree
+    /// to the bit).
     pub fn kinetic_energy(&self) -> f64 {
+        let block = block_size(self.len());
         let mut e = 0.0;
-        for s in 0..self.len() {
-            e += 0.5 * self.mass[s] * self.v[s].length_squared()
-                + 0.5 * self.omega[s].length_squared() / self.inv_inertia[s];
+        for lo in (0..self.len()).step_by(block) {
+            let mut e_block = 0.0;
+            for s in lo..(lo + block).min(self.len()) {
+                e_block += kinetic_energy(self.mass[s], self.inv_inertia[s], self.v[s], self.omega[s]);
+            }
+            e += e_block;
         }
         e
     }

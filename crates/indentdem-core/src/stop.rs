@@ -44,6 +44,25 @@ pub struct RunOutcome {
     pub stopped_by: Option<usize>,
 }
 
+impl StopCondition {
+    /// Whether the condition reads the particles (the others read the walls only).
+    pub fn reads_particles(&self) -> bool {
+        matches!(self, StopCondition::AtRest { .. })
+    }
+
+    /// Whether [`StopCondition::AtRest`] holds for `n` particles whose largest speed is
+    /// `max_speed_seen` [m/s] and whose kinetic energy is `kinetic_energy` [J] (as
+    /// [`crate::particles::Particles::kinetic_energy`] sums it); false for the others.
+    pub fn at_rest_given(&self, max_speed_seen: f64, kinetic_energy: f64, n: usize) -> bool {
+        match *self {
+            StopCondition::AtRest { ke_per_particle, max_speed } => {
+                max_speed_seen < max_speed && kinetic_energy / (n.max(1) as f64) < ke_per_particle
+            }
+            _ => false,
+        }
+    }
+}
+
 impl World {
     /// Check that a condition refers to existing walls and has sensible thresholds.
     pub fn validate_stop(&self, c: &StopCondition) -> Result<()> {
@@ -69,13 +88,12 @@ impl World {
     /// Whether a condition holds in the current state.
     pub fn stop_met(&self, c: &StopCondition) -> bool {
         match *c {
-            StopCondition::AtRest { ke_per_particle, max_speed } => {
-                // Speeds first: while the bed moves, the first fast particle settles it (this
-                // runs every step of a settling stage), and the full energy sum is needed only
-                // when every particle is slow.
-                let n = self.particles.len().max(1) as f64;
-                self.particles.v.iter().all(|v| v.length() < max_speed)
-                    && self.particles.kinetic_energy() / n < ke_per_particle
+            StopCondition::AtRest { max_speed, .. } => {
+                // Speeds first: while the bed moves, the first fast particle settles it, and
+                // the full sums are needed only when every particle is slow.
+                let p = &self.particles;
+                p.v.iter().all(|v| v.length() < max_speed)
+                    && c.at_rest_given(p.max_speed(), p.kinetic_energy(), p.len())
             }
             StopCondition::ServoDone(w) => self.walls[w].servo.as_ref().is_some_and(|s| s.phase == ServoPhase::Done),
             StopCondition::WallTouched(w) => self.walls[w].enabled && self.walls[w].load.contacts > 0,
@@ -85,28 +103,36 @@ impl World {
 
     /// Step until one of `stops` holds (tested before every step, so a condition that
     /// already holds takes no step) or `max_steps` steps are taken.
+    ///
+    /// Every step but the last that `max_steps` allows does, in its last pass, the next
+    /// step's first half kick and drift too, unless a condition on the walls holds after it
+    /// (one pass over the particles less per step). The bits are those of single
+    /// [`World::step`]s, and the world is always left at the end of a whole step.
     pub fn run_until(&mut self, max_steps: u64, stops: &[StopCondition]) -> Result<RunOutcome> {
         for c in stops {
             self.validate_stop(c)?;
         }
         let pool = self.pool.clone();
         let mut go = || -> Result<RunOutcome> {
-            let mut steps = 0;
-            loop {
-                if let Some(k) = stops.iter().position(|c| self.stop_met(c)) {
-                    return Ok(RunOutcome { steps, stopped_by: Some(k) });
-                }
-                if steps == max_steps {
-                    return Ok(RunOutcome { steps, stopped_by: None });
-                }
-                self.step()?;
-                steps += 1;
+            if let Some(k) = stops.iter().position(|c| self.stop_met(c)) {
+                return Ok(RunOutcome { steps: 0, stopped_by: Some(k) });
             }
+            let mut steps = 0;
+            while steps < max_steps {
+                let met = self.step_then(steps + 1 < max_steps, stops)?;
+                steps += 1;
+                if met.is_some() {
+                    return Ok(RunOutcome { steps, stopped_by: met });
+                }
+            }
+            Ok(RunOutcome { steps, stopped_by: None })
         };
-        match pool {
+        let out = match pool {
             Some(pool) => pool.install(go),
             None => go(),
-        }
+        };
+        debug_assert!(self.ahead_is_idle(), "a run ended between the two halves of a step");
+        out
     }
 
     /// Drive a plane wall with a [`PistonServo`] (it sets the wall's velocity from now on).

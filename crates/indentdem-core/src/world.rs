@@ -11,11 +11,17 @@
 //!    law (`neighbor::pair_kernel`), by blocks of particles in parallel; each block sums
 //!    its own contacts in pair order and spills the rest to later blocks;
 //! 5. particle–wall contact forces, one pass per wall over its candidates;
-//! 6. finish and second half kick, in one pass per block: add the spills of earlier
+//! 6. wall loads, summed serially in candidate order; servo drives read them and set
+//!    their walls' velocities for the next step (`stop` module);
+//! 7. finish and second half kick, in one pass per block: add the spills of earlier
 //!    blocks (block order, pair order), then the wall contacts (wall order), and kick,
-//!    with the guard (non-finite or runaway velocities);
-//! 7. wall loads, summed serially in candidate order; servo drives read them and set
-//!    their walls' velocities for the next step (`stop` module).
+//!    with the guard (non-finite or runaway velocities).
+//!
+//! Inside [`World::run`] and [`World::run_until`], step 7 also does the next step's step 1
+//! whenever that step is sure to follow (see [`World::run_until`]), writing it into a
+//! second set of position and velocity arrays that are then swapped in: one pass over
+//! the particles less per step, with the same bits, and a step that ends the run (or
+//! fails) still leaves exactly its own state.
 //!
 //! Every reduction has a fixed order, so results are bitwise identical for any number
 //! of threads.
@@ -30,6 +36,7 @@ use crate::math::Vec3;
 use crate::neighbor::pair_kernel::{self, PairInputs};
 use crate::neighbor::{CellGrid, Pair, PairKernel, PairList};
 use crate::particles::{ParticleInit, Particles};
+use crate::stop::StopCondition;
 use crate::timestep;
 use crate::walls::{Wall, WallContact, WallLoad, WallShape};
 use rand_chacha::rand_core::SeedableRng;
@@ -104,6 +111,8 @@ pub struct World {
     kernel: PairKernel,
     /// The particle–particle law's constants by parameter index, for the pair pass.
     laws: Vec<LawConsts>,
+    /// Scratch of step 7 when it runs ahead (see [`World::run_until`]).
+    ahead: Ahead,
     /// Per-stage timers.
     pub counters: StageCounters,
 }
@@ -147,6 +156,7 @@ impl World {
             pool: None,
             kernel: PairKernel::best(),
             laws,
+            ahead: Ahead::default(),
             counters: StageCounters::default(),
         };
         world.make_grid();
@@ -194,6 +204,7 @@ impl World {
             pool: None,
             kernel: PairKernel::best(),
             laws,
+            ahead: Ahead::default(),
             counters: StageCounters::default(),
         };
         world.make_grid();
@@ -279,6 +290,11 @@ impl World {
             .map_err(|e| Error::invalid("threads", threads, format!("could not start the thread pool: {e}")))?;
         self.pool = Some(Arc::new(pool));
         Ok(())
+    }
+
+    /// Whether the live state is a whole step's (not the next step's after its drift).
+    pub(crate) fn ahead_is_idle(&self) -> bool {
+        self.ahead.drifted.is_none()
     }
 
     /// Number of worker threads used by [`World::run`].
@@ -471,27 +487,38 @@ impl World {
 
     /// Take `steps` steps (in this world's thread pool). Stops at the first error.
     pub fn run(&mut self, steps: u64) -> Result<()> {
-        match self.pool.clone() {
-            Some(pool) => pool.install(|| self.run_here(steps)),
-            None => self.run_here(steps),
-        }
-    }
-
-    fn run_here(&mut self, steps: u64) -> Result<()> {
-        for _ in 0..steps {
-            self.step()?;
-        }
-        Ok(())
+        self.run_until(steps, &[]).map(|_| ())
     }
 
     /// One velocity-Verlet step, in the order documented at the top of this module.
     pub fn step(&mut self) -> Result<()> {
+        self.step_then(false, &[]).map(|_| ())
+    }
+
+    /// One step. `more`: the caller takes another step unless a condition of `stops` holds
+    /// after this one; then, when no condition on the walls holds, the last pass also does
+    /// the next step's first half kick and drift (step 1 of the next step, "ahead"), which
+    /// saves a pass over the particles and gives the same bits. Returns the first condition
+    /// of `stops` that holds after the step.
+    pub(crate) fn step_then(&mut self, more: bool, stops: &[StopCondition]) -> Result<Option<usize>> {
         let mut lap = Lap::start();
         let (dt, g) = (self.cfg.dt, self.cfg.gravity);
-        // 1. first half kick + drift, with the guard.
-        let (max_d2, bad) =
-            integrate::kick_drift(&mut self.particles, &self.x_ref, dt, g, self.cfg.domain_lo, self.cfg.domain_hi);
-        self.check(bad)?;
+        // 1. first half kick + drift, with the guard, unless the last step did it ahead.
+        let max_d2 = match self.ahead.drifted.take() {
+            Some(max_d2) => max_d2,
+            None => {
+                let (max_d2, bad) = integrate::kick_drift(
+                    &mut self.particles,
+                    &self.x_ref,
+                    dt,
+                    g,
+                    self.cfg.domain_lo,
+                    self.cfg.domain_hi,
+                );
+                self.check(bad)?;
+                max_d2
+            }
+        };
         // 2. walls advance.
         let half_skin = 0.5 * self.cfg.skin;
         let mut wall_moved = false;
@@ -513,15 +540,40 @@ impl World {
         // 5. particle–wall contacts.
         self.compute_walls();
         self.counters.walls_ns += lap.lap();
-        // 6–7. gather and second half kick (one pass), with the guard; then wall loads.
-        let bad = self.gather_and_kick();
+        // 6. wall loads and servos (they read the walls only, so the conditions on walls
+        //    are known before the particles are finished).
         self.sum_wall_loads();
         self.update_servos();
+        // 7. finish and second half kick, with the guard; ahead when the next step is sure.
+        let ahead = more && !stops.iter().any(|c| !c.reads_particles() && self.stop_met(c));
+        let rest = ahead && stops.iter().any(StopCondition::reads_particles);
+        let done = self.finish(ahead, rest);
         self.time += dt;
         self.step += 1;
         self.counters.steps += 1;
+        if !ahead {
+            self.counters.gather_ns += lap.lap();
+            self.check(done.kick)?;
+            return Ok(stops.iter().position(|c| self.stop_met(c)));
+        }
+        let n = self.particles.len();
+        let at_rest = stops.iter().position(|c| c.at_rest_given(done.max_speed, done.kinetic_energy, n));
+        if done.kick.is_some() || at_rest.is_some() {
+            // This step is the last (or failed): its own state, as if not run ahead.
+            self.second_half_kick();
+            self.counters.gather_ns += lap.lap();
+            self.check(done.kick)?;
+            return Ok(at_rest);
+        }
+        let (p, a) = (&mut self.particles, &mut self.ahead);
+        std::mem::swap(&mut p.x, &mut a.x);
+        std::mem::swap(&mut p.v, &mut a.v);
+        std::mem::swap(&mut p.omega, &mut a.omega);
         self.counters.gather_ns += lap.lap();
-        self.check(bad)
+        // The next step's guard after its drift (the state is what that step leaves then).
+        self.check(done.drift)?;
+        self.ahead.drifted = Some(done.max_d2);
+        Ok(None)
     }
 
     fn check(&self, bad: Found) -> Result<()> {
@@ -813,54 +865,106 @@ impl World {
     /// Each block of particles adds the spills of earlier blocks and its wall contacts (in
     /// wall order) to the sums of its own contacts, then takes the second half kick (the
     /// fixed order of `neighbor::pairs`).
-    fn gather_and_kick(&mut self) -> Found {
-        let (dt, g) = (self.cfg.dt, self.cfg.gravity);
-        let (pl, walls, wi) = (&self.pairs, &self.walls, &self.wall_index);
-        let p = &mut self.particles;
-        let (inv_m, inv_i, radius) = (&p.inv_mass, &p.inv_inertia, &p.radius);
+    /// Step 7: per block, add the spills of earlier blocks and the wall contacts to the
+    /// particles' sums, and do the second half kick with the guard. `ahead`: leave the live
+    /// state as it is and write the next step's first half kick and drift into
+    /// `self.ahead` instead. `rest`: also measure what [`StopCondition::AtRest`] reads.
+    fn finish(&mut self, ahead: bool, rest: bool) -> Finished {
+        let n = self.particles.len();
+        if ahead {
+            self.ahead.resize(n);
+        }
+        let (pl, walls, wi, x_ref) = (&self.pairs, &self.walls, &self.wall_index, &self.x_ref);
         let block = pl.block;
-        p.f.par_chunks_mut(block)
-            .zip(p.torque.par_chunks_mut(block))
-            .zip(p.v.par_chunks_mut(block))
-            .zip(p.omega.par_chunks_mut(block))
-            .enumerate()
-            .map(|(c, (((f, t), v), w))| {
-                let first = c * block;
-                for earlier in &pl.spills[..c] {
-                    for s in earlier.to_block(c) {
+        debug_assert_eq!(block, crate::neighbor::pairs::block_size(n), "the energy's blocks are the list's");
+        let c =
+            FinishConsts { dt: self.cfg.dt, g: self.cfg.gravity, lo: self.cfg.domain_lo, hi: self.cfg.domain_hi, rest };
+        let p = &mut self.particles;
+        let (x, mass, inv_m, inv_i, radius) = (&p.x, &p.mass, &p.inv_mass, &p.inv_inertia, &p.radius);
+        let next: Vec<Option<NextBlock>> = if ahead {
+            let a = &mut self.ahead;
+            a.x.chunks_mut(block)
+                .zip(a.v.chunks_mut(block))
+                .zip(a.omega.chunks_mut(block))
+                .map(|((x, v), w)| Some(NextBlock { x, v, w }))
+                .collect()
+        } else {
+            (0..pl.block_count()).map(|_| None).collect()
+        };
+        let jobs: Vec<_> =
+            p.f.chunks_mut(block)
+                .zip(p.torque.chunks_mut(block))
+                .zip(p.v.chunks_mut(block))
+                .zip(p.omega.chunks_mut(block))
+                .zip(next)
+                .enumerate()
+                .collect();
+        let blocks: Vec<Finished> = jobs
+            .into_par_iter()
+            .map(|(k, ((((f, t), v), w), next))| {
+                let first = k * block;
+                for earlier in &pl.spills[..k] {
+                    for s in earlier.to_block(k) {
                         let local = s.slot as usize - first;
                         f[local] += s.f;
                         t[local] += s.t;
                     }
                 }
-                let mut found = None;
+                let mut out = Finished::default();
+                let mut next = next;
                 for local in 0..f.len() {
                     let i = first + local;
                     for &(wall, idx) in &wi.entries[wi.start[i] as usize..wi.start[i + 1] as usize] {
-                        let c = &walls[wall as usize].contacts[idx as usize];
-                        if c.active {
-                            f[local] += c.force;
-                            t[local] += c.torque;
+                        let wc = &walls[wall as usize].contacts[idx as usize];
+                        if wc.active {
+                            f[local] += wc.force;
+                            t[local] += wc.torque;
                         }
                     }
-                    let problem = integrate::kick_one(
-                        &mut v[local],
-                        &mut w[local],
-                        f[local],
-                        t[local],
-                        inv_m[i],
-                        inv_i[i],
-                        radius[i],
-                        dt,
-                        g,
-                    );
-                    if let Some(pb) = problem {
-                        found = integrate::first_found(found, Some((i as u32, pb)));
+                    let (dv, dw) = integrate::half_kick(f[local], t[local], inv_m[i], inv_i[i], 0.5 * c.dt, c.g);
+                    let (v_now, w_now) = (v[local] + dv, w[local] + dw);
+                    let pb = integrate::kick_problem(v_now, w_now, radius[i], c.dt);
+                    out.kick = integrate::first_found(out.kick, pb.map(|pb| (i as u32, pb)));
+                    if c.rest {
+                        out.kinetic_energy += integrate::kinetic_energy(mass[i], inv_i[i], v_now, w_now);
+                        out.max_speed = out.max_speed.max(v_now.length());
+                    }
+                    match &mut next {
+                        None => (v[local], w[local]) = (v_now, w_now),
+                        Some(nb) => {
+                            // The next step's first half kick and drift (integrate::kick_drift).
+                            let (v_half, w_half) = (v_now + dv, w_now + dw);
+                            let x_new = x[i] + c.dt * v_half;
+                            (nb.x[local], nb.v[local], nb.w[local]) = (x_new, v_half, w_half);
+                            out.max_d2 = out.max_d2.max(x_new.distance_squared(x_ref[i]));
+                            let pb = integrate::drift_problem(x_new, v_half, w_half, c.lo, c.hi);
+                            out.drift = integrate::first_found(out.drift, pb.map(|pb| (i as u32, pb)));
+                        }
                     }
                 }
-                found
+                out
             })
-            .reduce(|| None, integrate::first_found)
+            .collect();
+        // In block order, so the energy has the bits of Particles::kinetic_energy.
+        blocks.into_iter().fold(Finished::default(), |a, b| Finished {
+            kick: integrate::first_found(a.kick, b.kick),
+            drift: integrate::first_found(a.drift, b.drift),
+            max_d2: a.max_d2.max(b.max_d2),
+            kinetic_energy: a.kinetic_energy + b.kinetic_energy,
+            max_speed: a.max_speed.max(b.max_speed),
+        })
+    }
+
+    /// The second half kick alone, from the finished sums (after a pass that ran ahead).
+    fn second_half_kick(&mut self) {
+        let (half, g) = (0.5 * self.cfg.dt, self.cfg.gravity);
+        let p = &mut self.particles;
+        let (f, t, inv_m, inv_i) = (&p.f, &p.torque, &p.inv_mass, &p.inv_inertia);
+        p.v.par_iter_mut().zip(p.omega.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(s, (v, w))| {
+            let (dv, dw) = integrate::half_kick(f[s], t[s], inv_m[s], inv_i[s], half, g);
+            *v += dv;
+            *w += dw;
+        });
     }
 
     /// Total force and torque on each wall, summed serially in candidate order.
@@ -876,6 +980,55 @@ impl World {
                 }
             }
             w.load = load;
+        }
+    }
+}
+
+/// What step 7 found: the guard's first problem after the second half kick and after the
+/// next step's drift (when run ahead), that drift's largest squared displacement since the
+/// last build [m²], and the kinetic energy [J] and largest speed [m/s] after the kick (when
+/// asked for).
+#[derive(Clone, Copy, Debug, Default)]
+struct Finished {
+    kick: Found,
+    drift: Found,
+    max_d2: f64,
+    kinetic_energy: f64,
+    max_speed: f64,
+}
+
+/// The settings step 7 reads (SI units).
+#[derive(Clone, Copy)]
+struct FinishConsts {
+    dt: f64,
+    g: Vec3,
+    lo: Vec3,
+    hi: Vec3,
+    rest: bool,
+}
+
+/// One block of the next step's state, written by step 7 when it runs ahead.
+struct NextBlock<'a> {
+    x: &'a mut [Vec3],
+    v: &'a mut [Vec3],
+    w: &'a mut [Vec3],
+}
+
+/// The next step's drifted state, written by step 7 when it runs ahead, then swapped in.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Ahead {
+    x: Vec<Vec3>,
+    v: Vec<Vec3>,
+    omega: Vec<Vec3>,
+    /// `Some(largest squared displacement since the last build [m²])` while the live state
+    /// is already the next step's after its first half kick and drift.
+    drifted: Option<f64>,
+}
+
+impl Ahead {
+    fn resize(&mut self, n: usize) {
+        for a in [&mut self.x, &mut self.v, &mut self.omega] {
+            a.resize(n, Vec3::ZERO);
         }
     }
 }
