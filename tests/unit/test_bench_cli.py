@@ -64,9 +64,7 @@ def test_sizes_print_one_line_per_size(tmp_path):
 
 def test_every_pair_kernel_gives_the_same_state(tmp_path):
     """The portable build of the particle-particle pass and the vector builds this CPU has
-    reach the same state bit for bit; an unknown or unsupported kernel is refused."""
-    from indentdem import _core  # noqa: F401  (the binding must be importable)
-
+    reach the same state bit for bit; an unknown kernel name is refused."""
     portable = _bench(tmp_path, "--threads", "1", "--pair-kernel", "portable")
     assert portable["pair_kernel"] == "portable"
     best = _bench(tmp_path, "--threads", "2")

@@ -392,7 +392,8 @@ impl PyWorld {
     }
     fn set_pair_kernel(&mut self, name: &str) -> PyResult<()> {
         let kernel = PairKernel::from_name(name).ok_or_else(|| {
-            py_err(Error::invalid("pair_kernel", name, "must be one of 'avx512', 'avx2', 'portable'"))
+            let names: Vec<String> = PairKernel::ALL.iter().map(|k| format!("'{}'", k.name())).collect();
+            py_err(Error::invalid("pair_kernel", name, format!("must be one of {}", names.join(", "))))
         })?;
         self.inner.set_pair_kernel(kernel).map_err(py_err)
     }

@@ -31,6 +31,9 @@ pub enum PairKernel {
 }
 
 impl PairKernel {
+    /// Every compilation, widest first.
+    pub const ALL: [PairKernel; 3] = [PairKernel::Avx512, PairKernel::Avx2, PairKernel::Portable];
+
     /// The widest kernel this CPU runs.
     pub fn best() -> Self {
         #[cfg(target_arch = "x86_64")]
@@ -69,7 +72,7 @@ impl PairKernel {
 
     /// The kernel called `name` (see [`PairKernel::name`]).
     pub fn from_name(name: &str) -> Option<Self> {
-        [PairKernel::Portable, PairKernel::Avx2, PairKernel::Avx512].into_iter().find(|k| k.name() == name)
+        PairKernel::ALL.into_iter().find(|k| k.name() == name)
     }
 }
 
