@@ -235,8 +235,7 @@ fn every_lane_has_the_scalar_bits_on_every_branch() {
 
 #[test]
 fn every_kernel_gives_the_same_world() {
-    let kernels: Vec<PairKernel> =
-        [PairKernel::Portable, PairKernel::Avx2, PairKernel::Avx512].into_iter().filter(|k| k.available()).collect();
+    let kernels: Vec<PairKernel> = PairKernel::ALL.into_iter().filter(|k| k.available()).collect();
     let digests: Vec<String> = kernels
         .iter()
         .map(|&k| {
