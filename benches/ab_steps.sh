@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Compare two builds of the step kernel on the same bed, both running at the same time,
+# one on each core (single-threaded each), swapping cores every round, and print each
+# round's times and the median ratio B/A.
+#
+# usage: benches/ab_steps.sh BIN_A BIN_B CHECKPOINT [ROUNDS=6] [STEPS=300] [DT=0.997e-7]
+#
+# BIN_A and BIN_B are copies of target/release/examples/step_checkpoint built from the two
+# versions; CHECKPOINT is a bed, e.g. the bench's cached copy of the peers' bed
+# (~/.cache/indentdem/bench-bed-*.ckpt, written by `indentdem bench --bed ...`).
+#
+# Why at the same time: on these VMs the speed of one core drifts by up to 2x within
+# minutes, so runs taken one after the other differ by more than most changes. Two runs
+# side by side see the same drift; swapping cores cancels a difference between the cores.
+# An A/A run (the same binary twice) gives medians within about 1-3 % of 1.
+set -euo pipefail
+A=$1
+B=$2
+CKPT=$3
+ROUNDS=${4:-6}
+STEPS=${5:-300}
+DT=${6:-0.997e-7}
+OUT=$(mktemp -d)
+field() { grep -o "$1 [0-9.]*" "$2" | grep -o '[0-9.]*$'; }
+for k in $(seq 1 "$ROUNDS"); do
+  if [ $((k % 2)) = 1 ]; then ca=0 cb=1; else ca=1 cb=0; fi
+  RESORT=1 taskset -c $ca "$A" "$CKPT" "$STEPS" 1 "$DT" | tail -n 1 >"$OUT/a" &
+  RESORT=1 taskset -c $cb "$B" "$CKPT" "$STEPS" 1 "$DT" | tail -n 1 >"$OUT/b"
+  wait
+  echo "$k $(field 'threads:' "$OUT/a") $(field 'threads:' "$OUT/b") $(field pairs "$OUT/a") $(field pairs "$OUT/b")"
+done | python3 -c '
+import statistics as st, sys
+rows = [line.split() for line in sys.stdin]
+print("round  A step [s]  B step [s]  A pairs [s]  B pairs [s]")
+for r in rows:
+    print("  ".join(r))
+total = [float(r[2]) / float(r[1]) for r in rows]
+pairs = [float(r[4]) / float(r[3]) for r in rows]
+print(f"B/A step time: median {st.median(total):.3f} (min {min(total):.3f}, max {max(total):.3f}); pair pass: median {st.median(pairs):.3f}")
+'
+rm -rf "$OUT"
