@@ -2,6 +2,9 @@
 //! harness for the step kernel (e.g. under `valgrind --tool=callgrind`).
 //!
 //! Usage: `cargo run --release --example step_checkpoint -- FILE [STEPS] [THREADS] [DT]`
+//!
+//! Environment: `RESORT=1` rebuilds and re-sorts the lists in an untimed first step;
+//! `PAIR_KERNEL=avx512|avx2|portable` picks the compilation of the pair pass.
 
 use indentdem_core::world::World;
 use std::time::Instant;
@@ -16,6 +19,11 @@ fn main() {
         world.set_dt(dt.parse().expect("DT")).expect("dt");
     }
     world.set_threads(threads).expect("threads");
+    if let Ok(name) = std::env::var("PAIR_KERNEL") {
+        let kernel =
+            indentdem_core::neighbor::PairKernel::from_name(&name).expect("PAIR_KERNEL: avx512, avx2 or portable");
+        world.set_pair_kernel(kernel).expect("a kernel this CPU runs");
+    }
     if std::env::var_os("RESORT").is_some() {
         world.request_rebuild();
         world.run(1).expect("run");
