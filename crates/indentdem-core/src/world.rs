@@ -862,11 +862,9 @@ impl World {
         }
     }
 
-    /// Each block of particles adds the spills of earlier blocks and its wall contacts (in
-    /// wall order) to the sums of its own contacts, then takes the second half kick (the
-    /// fixed order of `neighbor::pairs`).
-    /// Step 7: per block, add the spills of earlier blocks and the wall contacts to the
-    /// particles' sums, and do the second half kick with the guard. `ahead`: leave the live
+    /// Step 7: per block, add the spills of earlier blocks and the wall contacts (in wall
+    /// order) to the sums of its own contacts (the fixed order of `neighbor::pairs`), and do
+    /// the second half kick with the guard. `ahead`: leave the live
     /// state as it is and write the next step's first half kick and drift into
     /// `self.ahead` instead. `rest`: also measure what [`StopCondition::AtRest`] reads.
     fn finish(&mut self, ahead: bool, rest: bool) -> Finished {
@@ -901,7 +899,7 @@ impl World {
                 .collect();
         let blocks: Vec<Finished> = jobs
             .into_par_iter()
-            .map(|(k, ((((f, t), v), w), next))| {
+            .map(|(k, ((((f, t), v), w), mut next))| {
                 let first = k * block;
                 for earlier in &pl.spills[..k] {
                     for s in earlier.to_block(k) {
@@ -911,7 +909,6 @@ impl World {
                     }
                 }
                 let mut out = Finished::default();
-                let mut next = next;
                 for local in 0..f.len() {
                     let i = first + local;
                     for &(wall, idx) in &wi.entries[wi.start[i] as usize..wi.start[i + 1] as usize] {
