@@ -130,6 +130,37 @@ pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: 
     });
 }
 
+/// The law constants of a batch's eight pairs as lanes.
+struct LawLanes {
+    f_ce_per_r: L,
+    beta: L,
+    k_e: L,
+    k_t: L,
+    k_p: L,
+    inv_k_e: L,
+    k_cp: L,
+    mu: L,
+    mu_r: L,
+}
+
+impl LawLanes {
+    /// Each constant's lanes from `lanes(the field's getter)`.
+    #[inline(always)]
+    fn of(lanes: impl Fn(fn(&LawConsts) -> f64) -> L) -> Self {
+        LawLanes {
+            f_ce_per_r: lanes(|c| c.f_ce_per_r),
+            beta: lanes(|c| c.beta),
+            k_e: lanes(|c| c.k_e),
+            k_t: lanes(|c| c.k_t),
+            k_p: lanes(|c| c.k_p),
+            inv_k_e: lanes(|c| c.inv_k_e),
+            k_cp: lanes(|c| c.k_cp),
+            mu: lanes(|c| c.mu),
+            mu_r: lanes(|c| c.mu_r),
+        }
+    }
+}
+
 /// One block's share of the pass: its pairs, their last forces, its particles' sums.
 struct Block<'a> {
     /// Slot of the block's first particle.
@@ -193,8 +224,13 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
     // One parameter set for the whole batch (one material) is the common case: broadcast.
     let params0 = pr[0].params;
     let uniform = pr.iter().all(|p| p.params == params0);
-    let law: [&LawConsts; W] =
-        if uniform { [&inp.laws[params0 as usize]; W] } else { from_fn(|l| &inp.laws[pr[l].params as usize]) };
+    let law = if uniform {
+        let c = &inp.laws[params0 as usize];
+        LawLanes::of(|get| L::splat(get(c)))
+    } else {
+        let law: [&LawConsts; W] = from_fn(|l| &inp.laws[pr[l].params as usize]);
+        LawLanes::of(|get| L(from_fn(|l| get(law[l]))))
+    };
     let of = |a: &[Vec3], s: &[usize; W]| {
         #[cfg(target_arch = "x86_64")]
         if HW {
@@ -211,13 +247,12 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
         }
         L(from_fn(|l| a[s[l]]))
     };
-    let lw = |get: fn(&LawConsts) -> f64| L(from_fn(|l| get(law[l])));
     let (r_i, r_j) = (of1(inp.radius, &i), of1(inp.radius, &j));
     let (f_ce, c_n, c_t, lever) = pair_constants(
-        lw(|c| c.f_ce_per_r),
-        lw(|c| c.beta),
-        lw(|c| c.k_e),
-        lw(|c| c.k_t),
+        law.f_ce_per_r,
+        law.beta,
+        law.k_e,
+        law.k_t,
         (r_i, r_j),
         (of1(inp.mass, &i), of1(inp.mass, &j)),
         (of1(inp.inv_inertia, &i), of1(inp.inv_inertia, &j)),
@@ -236,13 +271,13 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
         },
         ri: r_i,
         rj: r_j,
-        k_p: lw(|c| c.k_p),
-        k_e: lw(|c| c.k_e),
-        inv_k_e: lw(|c| c.inv_k_e),
-        k_cp: lw(|c| c.k_cp),
-        k_t: lw(|c| c.k_t),
-        mu: lw(|c| c.mu),
-        mu_r: lw(|c| c.mu_r),
+        k_p: law.k_p,
+        k_e: law.k_e,
+        inv_k_e: law.inv_k_e,
+        k_cp: law.k_cp,
+        k_t: law.k_t,
+        mu: law.mu,
+        mu_r: law.mu_r,
         f_ce,
         c_n,
         c_t,
