@@ -44,7 +44,7 @@ pub fn half_kick(f: Vec3, t: Vec3, inv_m: f64, inv_i: f64, half: f64, g: Vec3) -
 
 /// The guard after a drift: a non-finite state, or a centre outside `[lo, hi]`.
 #[inline(always)]
-pub fn drift_problem(x: Vec3, v: Vec3, w: Vec3, lo: Vec3, hi: Vec3) -> Option<Problem> {
+fn drift_problem(x: Vec3, v: Vec3, w: Vec3, lo: Vec3, hi: Vec3) -> Option<Problem> {
     // One comparison chain catches both: NaN fails every comparison.
     let inside = x.cmpge(lo).all() && x.cmple(hi).all();
     if inside && (v.element_sum() + w.element_sum()).is_finite() {
@@ -76,6 +76,24 @@ pub fn kinetic_energy(mass: f64, inv_inertia: f64, v: Vec3, w: Vec3) -> f64 {
     0.5 * mass * v.length_squared() + 0.5 * w.length_squared() / inv_inertia
 }
 
+/// The first half kick by `(dv, dw)` (from [`half_kick`]) and the drift over `dt` [s] of
+/// one particle, in place. Returns its squared displacement from `x_ref` [m²] and what the
+/// guard finds for the box `(lo, hi)`. The one implementation of step 1, for
+/// [`kick_drift`] and for a pass that runs ahead.
+#[inline(always)]
+pub fn kick_drift_one(
+    (x, v, w): (&mut Vec3, &mut Vec3, &mut Vec3),
+    (dv, dw): (Vec3, Vec3),
+    dt: f64,
+    x_ref: Vec3,
+    (lo, hi): (Vec3, Vec3),
+) -> (f64, Option<Problem>) {
+    *v += dv;
+    *w += dw;
+    *x += dt * *v;
+    (x.distance_squared(x_ref), drift_problem(*x, *v, *w, lo, hi))
+}
+
 /// First half kick and drift. Returns the largest squared displacement since the last
 /// neighbour-list build [m²] and the first particle that is non-finite or outside `[lo, hi]`.
 pub fn kick_drift(p: &mut Particles, x_ref: &[Vec3], dt: f64, g: Vec3, lo: Vec3, hi: Vec3) -> (f64, Found) {
@@ -87,11 +105,9 @@ pub fn kick_drift(p: &mut Particles, x_ref: &[Vec3], dt: f64, g: Vec3, lo: Vec3,
         .enumerate()
         .with_min_len(MIN_LEN)
         .map(|(s, ((x, v), w))| {
-            let (dv, dw) = half_kick(f[s], torque[s], inv_m[s], inv_i[s], half, g);
-            *v += dv;
-            *w += dw;
-            *x += dt * *v;
-            (x.distance_squared(x_ref[s]), drift_problem(*x, *v, *w, lo, hi).map(|pb| (s as u32, pb)))
+            let kick = half_kick(f[s], torque[s], inv_m[s], inv_i[s], half, g);
+            let (d2, pb) = kick_drift_one((x, v, w), kick, dt, x_ref[s], (lo, hi));
+            (d2, pb.map(|pb| (s as u32, pb)))
         })
         .reduce(|| (0.0, None), |a, b| (a.0.max(b.0), first(a.1, b.1)))
 }

@@ -929,12 +929,12 @@ impl World {
                     match &mut next {
                         None => (v[local], w[local]) = (v_now, w_now),
                         Some(nb) => {
-                            // The next step's first half kick and drift (integrate::kick_drift).
-                            let (v_half, w_half) = (v_now + dv, w_now + dw);
-                            let x_new = x[i] + c.dt * v_half;
-                            (nb.x[local], nb.v[local], nb.w[local]) = (x_new, v_half, w_half);
-                            out.max_d2 = out.max_d2.max(x_new.distance_squared(x_ref[i]));
-                            let pb = integrate::drift_problem(x_new, v_half, w_half, c.lo, c.hi);
+                            // The next step's first half kick and drift (step 1).
+                            let (mut x_new, mut v_new, mut w_new) = (x[i], v_now, w_now);
+                            let state = (&mut x_new, &mut v_new, &mut w_new);
+                            let (d2, pb) = integrate::kick_drift_one(state, (dv, dw), c.dt, x_ref[i], (c.lo, c.hi));
+                            (nb.x[local], nb.v[local], nb.w[local]) = (x_new, v_new, w_new);
+                            out.max_d2 = out.max_d2.max(d2);
                             out.drift = integrate::first_found(out.drift, pb.map(|pb| (i as u32, pb)));
                         }
                     }
