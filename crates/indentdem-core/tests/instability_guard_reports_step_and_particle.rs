@@ -6,30 +6,15 @@
 //! centre leaves the box. A failure means the guard misses a blow-up, blames the wrong
 //! particle or step, or the run panics.
 
-use indentdem_core::materials::{paper_interaction, paper_wall_material, MaterialTable};
-use indentdem_core::particles::ParticleInit;
+mod common;
+
+use common::free_spheres;
+use indentdem_core::materials::paper_wall_material;
 use indentdem_core::walls::WallShape;
-use indentdem_core::world::{World, WorldConfig};
+use indentdem_core::world::World;
 use indentdem_core::{Error, Vec3};
 
-const R: f64 = 0.5e-3;
-
-fn world(positions: Vec<Vec3>, velocities: Vec<Vec3>, gravity: Vec3, hi: Vec3) -> World {
-    let n = positions.len();
-    let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R * R * R;
-    let init = ParticleInit {
-        positions,
-        velocities,
-        radii: vec![R; n],
-        masses: vec![mass; n],
-        materials: vec![0; n],
-        ..Default::default()
-    };
-    let cfg =
-        WorldConfig { domain_lo: Vec3::splat(-10e-3), domain_hi: hi, gravity, dt: 1e-7, skin: 2e-6, sort_every: 1 };
-    let materials = MaterialTable::new(1, &[(0, 0, paper_interaction())]).unwrap();
-    World::new(cfg, materials, &init, 9).unwrap()
-}
+const R: f64 = common::FREE_RADIUS;
 
 /// Unpack an instability, checking the error's own consistency with the world.
 fn instability(result: indentdem_core::Result<()>, world: &World) -> (u64, u32, String) {
@@ -56,7 +41,7 @@ fn scene(movers: &[(Vec3, Vec3)]) -> World {
         positions.push(x);
         velocities.push(v);
     }
-    world(positions, velocities, Vec3::new(0.0, 0.0, -9.81), Vec3::splat(10e-3))
+    free_spheres(positions, velocities, Vec3::new(0.0, 0.0, -9.81), Vec3::splat(10e-3))
 }
 
 #[test]
@@ -94,7 +79,7 @@ fn particle_leaving_the_domain_box_is_reported_at_the_step_it_leaves() {
     let (x0, v, hi) = (9.9e-3, 3.0, Vec3::splat(10e-3));
     let positions = vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(2e-3, 0.0, 0.0), Vec3::new(x0, -3e-3, 0.0)];
     let velocities = vec![Vec3::ZERO, Vec3::ZERO, Vec3::new(v, 0.0, 0.0)];
-    let mut w = world(positions, velocities, Vec3::ZERO, hi);
+    let mut w = free_spheres(positions, velocities, Vec3::ZERO, hi);
     // Replay the drift x ← x + Δt·v (no force acts) to find the step that leaves the box.
     let (mut x, mut leaving) = (x0, 0u64);
     while x <= hi.x {

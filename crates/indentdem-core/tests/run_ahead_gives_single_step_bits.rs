@@ -8,10 +8,8 @@
 mod common;
 
 use common::{column, INDENTER};
-use indentdem_core::materials::{paper_interaction, MaterialTable};
-use indentdem_core::particles::ParticleInit;
 use indentdem_core::stop::{RunOutcome, StopCondition};
-use indentdem_core::world::{World, WorldConfig};
+use indentdem_core::world::World;
 use indentdem_core::{Error, Vec3};
 
 /// The reference: single steps, each preceded by the test of the conditions.
@@ -73,8 +71,7 @@ fn run_until_stops_at_the_same_step_for_every_kind_of_condition() {
 /// Two particles closing in at 0.1 m/s with a time step 50 times the critical one (the
 /// second half kick's guard), or one flying out of the box (the drift's guard).
 fn blow_up(leave_the_box: bool) -> World {
-    let r = 0.5e-3;
-    let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let r = common::FREE_RADIUS;
     let mut positions: Vec<Vec3> = (0..4).map(|k| Vec3::new(-8e-3 + 2e-3 * k as f64, 6e-3, 5e-3)).collect();
     let mut velocities = vec![Vec3::ZERO; 4];
     if leave_the_box {
@@ -84,24 +81,7 @@ fn blow_up(leave_the_box: bool) -> World {
         positions.extend([Vec3::new(-r - 5e-6, 0.0, 0.0), Vec3::new(r + 5e-6, 0.0, 0.0)]);
         velocities.extend([Vec3::new(0.1, 0.0, 0.0), Vec3::new(-0.1, 0.0, 0.0)]);
     }
-    let n = positions.len();
-    let init = ParticleInit {
-        positions,
-        velocities,
-        radii: vec![r; n],
-        masses: vec![mass; n],
-        materials: vec![0; n],
-        ..Default::default()
-    };
-    let cfg = WorldConfig {
-        domain_lo: Vec3::splat(-10e-3),
-        domain_hi: Vec3::splat(10e-3),
-        gravity: Vec3::new(0.0, 0.0, -9.81),
-        dt: 1e-7,
-        skin: 2e-6,
-        sort_every: 1,
-    };
-    let mut w = World::new(cfg, MaterialTable::new(1, &[(0, 0, paper_interaction())]).unwrap(), &init, 9).unwrap();
+    let mut w = common::free_spheres(positions, velocities, Vec3::new(0.0, 0.0, -9.81), Vec3::splat(10e-3));
     if !leave_the_box {
         w.set_dt(50.0 * w.critical_time_step()).unwrap();
     }

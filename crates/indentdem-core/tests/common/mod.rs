@@ -111,6 +111,30 @@ pub fn column(n: usize, seed: u64) -> World {
     world
 }
 
+/// Radius of the spheres of [`free_spheres`] [m].
+pub const FREE_RADIUS: f64 = 0.5e-3;
+
+/// Spheres of radius [`FREE_RADIUS`] (density 2500 kg/m³, the paper's interaction, no
+/// walls) at `positions` [m] moving at `velocities` [m/s], in the domain box from −10 mm
+/// to `hi` [m], with Δt = 1e-7 s and a 2 µm skin.
+pub fn free_spheres(positions: Vec<Vec3>, velocities: Vec<Vec3>, gravity: Vec3, hi: Vec3) -> World {
+    let n = positions.len();
+    let r = FREE_RADIUS;
+    let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let init = ParticleInit {
+        positions,
+        velocities,
+        radii: vec![r; n],
+        masses: vec![mass; n],
+        materials: vec![0; n],
+        ..Default::default()
+    };
+    let cfg =
+        WorldConfig { domain_lo: Vec3::splat(-10e-3), domain_hi: hi, gravity, dt: 1e-7, skin: 2e-6, sort_every: 1 };
+    let materials = MaterialTable::new(1, &[(0, 0, paper_interaction())]).unwrap();
+    World::new(cfg, materials, &init, 9).unwrap()
+}
+
 /// Particle–particle contact histories keyed by (lower tag, higher tag), spring seen from
 /// the lower tag.
 pub fn pair_histories(world: &World) -> BTreeMap<(u32, u32), ContactHistory> {
