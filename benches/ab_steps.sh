@@ -27,15 +27,17 @@ for k in $(seq 1 "$ROUNDS"); do
   RESORT=1 taskset -c $ca "$A" "$CKPT" "$STEPS" 1 "$DT" | tail -n 1 >"$OUT/a" &
   RESORT=1 taskset -c $cb "$B" "$CKPT" "$STEPS" 1 "$DT" | tail -n 1 >"$OUT/b"
   wait
-  echo "$k $(field 'threads:' "$OUT/a") $(field 'threads:' "$OUT/b") $(field pairs "$OUT/a") $(field pairs "$OUT/b")"
+  echo "$k $(field 'threads:' "$OUT/a") $(field 'threads:' "$OUT/b") $(field pairs "$OUT/a") $(field pairs "$OUT/b") $(field gather "$OUT/a") $(field gather "$OUT/b")"
 done | python3 -c '
 import statistics as st, sys
 rows = [line.split() for line in sys.stdin]
-print("round  A step [s]  B step [s]  A pairs [s]  B pairs [s]")
+print("round  A step [s]  B step [s]  A pairs [s]  B pairs [s]  A gather [s]  B gather [s]")
 for r in rows:
     print("  ".join(r))
 total = [float(r[2]) / float(r[1]) for r in rows]
 pairs = [float(r[4]) / float(r[3]) for r in rows]
-print(f"B/A step time: median {st.median(total):.3f} (min {min(total):.3f}, max {max(total):.3f}); pair pass: median {st.median(pairs):.3f}")
+gather = [float(r[6]) / float(r[5]) for r in rows]
+print(f"B/A step time: median {st.median(total):.3f} (min {min(total):.3f}, max {max(total):.3f}); "
+      f"pair pass: median {st.median(pairs):.3f}; gather (step 7): median {st.median(gather):.3f}")
 '
 rm -rf "$OUT"

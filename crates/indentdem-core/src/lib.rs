@@ -16,7 +16,8 @@
 //! - [`particles`]: the structure-of-arrays particle store;
 //! - [`walls`]: analytic walls (plane, inner cylinder, sphere) and their loads;
 //! - [`neighbor`]: cell grid and the half pair list with per-contact history;
-//! - [`world`]: the state of one simulation and its time step;
+//! - [`world`]: the state of one simulation and its time step (its last pass over the
+//!   particles, eight at a time, is in `finish`);
 //! - [`stop`]: stop conditions tested every step, and the piston servo's update;
 //! - [`tile`]: copies of a world side by side, for scaling measurements;
 //! - [`checkpoint`]: versioned snapshots and the state digest;
@@ -27,6 +28,7 @@ pub mod checkpoint;
 pub mod contact;
 pub mod counters;
 pub mod error;
+mod finish;
 pub mod generate;
 pub mod integrate;
 pub mod materials;

@@ -30,6 +30,7 @@ use crate::contact::batch::LawConsts;
 use crate::contact::{self, kinematics, ContactHistory, PairConst};
 use crate::counters::{Lap, StageCounters};
 use crate::error::{require_finite_vec, require_positive, Error, Result};
+use crate::finish::{self, FinishConsts, Finished, NextBlock, ParticleData};
 use crate::integrate::{self, Found, Problem};
 use crate::materials::{MaterialTable, WallMaterial};
 use crate::math::Vec3;
@@ -877,8 +878,16 @@ impl World {
         debug_assert_eq!(block, crate::neighbor::pairs::block_size(n), "the energy's blocks are the list's");
         let c =
             FinishConsts { dt: self.cfg.dt, g: self.cfg.gravity, lo: self.cfg.domain_lo, hi: self.cfg.domain_hi, rest };
+        let kernel = self.kernel;
         let p = &mut self.particles;
-        let (x, mass, inv_m, inv_i, radius) = (&p.x, &p.mass, &p.inv_mass, &p.inv_inertia, &p.radius);
+        let data = ParticleData {
+            x: &p.x,
+            x_ref,
+            mass: &p.mass,
+            inv_mass: &p.inv_mass,
+            inv_inertia: &p.inv_inertia,
+            radius: &p.radius,
+        };
         let next: Vec<Option<NextBlock>> = if ahead {
             let a = &mut self.ahead;
             a.x.chunks_mut(block)
@@ -899,7 +908,7 @@ impl World {
                 .collect();
         let blocks: Vec<Finished> = jobs
             .into_par_iter()
-            .map(|(k, ((((f, t), v), w), mut next))| {
+            .map(|(k, ((((f, t), v), w), next))| {
                 let first = k * block;
                 for earlier in &pl.spills[..k] {
                     for s in earlier.to_block(k) {
@@ -908,48 +917,18 @@ impl World {
                         t[local] += s.t;
                     }
                 }
-                let mut out = Finished::default();
-                for local in 0..f.len() {
-                    let i = first + local;
-                    for &(wall, idx) in &wi.entries[wi.start[i] as usize..wi.start[i + 1] as usize] {
-                        let wc = &walls[wall as usize].contacts[idx as usize];
-                        if wc.active {
-                            f[local] += wc.force;
-                            t[local] += wc.torque;
-                        }
-                    }
-                    let (dv, dw) = integrate::half_kick(f[local], t[local], inv_m[i], inv_i[i], 0.5 * c.dt, c.g);
-                    let (v_now, w_now) = (v[local] + dv, w[local] + dw);
-                    let pb = integrate::kick_problem(v_now, w_now, radius[i], c.dt);
-                    out.kick = integrate::first_found(out.kick, pb.map(|pb| (i as u32, pb)));
-                    if c.rest {
-                        out.kinetic_energy += integrate::kinetic_energy(mass[i], inv_i[i], v_now, w_now);
-                        out.max_speed = out.max_speed.max(v_now.length());
-                    }
-                    match &mut next {
-                        None => (v[local], w[local]) = (v_now, w_now),
-                        Some(nb) => {
-                            // The next step's first half kick and drift (step 1).
-                            let (mut x_new, mut v_new, mut w_new) = (x[i], v_now, w_now);
-                            let state = (&mut x_new, &mut v_new, &mut w_new);
-                            let (d2, pb) = integrate::kick_drift_one(state, (dv, dw), c.dt, x_ref[i], (c.lo, c.hi));
-                            (nb.x[local], nb.v[local], nb.w[local]) = (x_new, v_new, w_new);
-                            out.max_d2 = out.max_d2.max(d2);
-                            out.drift = integrate::first_found(out.drift, pb.map(|pb| (i as u32, pb)));
-                        }
+                for &(slot, wall, idx) in wi.of_slots(first, first + f.len()) {
+                    let wc = &walls[wall as usize].contacts[idx as usize];
+                    if wc.active {
+                        f[slot as usize - first] += wc.force;
+                        t[slot as usize - first] += wc.torque;
                     }
                 }
-                out
+                finish::finish_block(kernel, &mut finish::Block { first, f, t, v, w, next }, &data, &c)
             })
             .collect();
         // In block order, so the energy has the bits of Particles::kinetic_energy.
-        blocks.into_iter().fold(Finished::default(), |a, b| Finished {
-            kick: integrate::first_found(a.kick, b.kick),
-            drift: integrate::first_found(a.drift, b.drift),
-            max_d2: a.max_d2.max(b.max_d2),
-            kinetic_energy: a.kinetic_energy + b.kinetic_energy,
-            max_speed: a.max_speed.max(b.max_speed),
-        })
+        blocks.into_iter().fold(Finished::default(), Finished::then)
     }
 
     /// The second half kick alone, from the finished sums (after a pass that ran ahead).
@@ -981,36 +960,6 @@ impl World {
     }
 }
 
-/// What step 7 found: the guard's first problem after the second half kick and after the
-/// next step's drift (when run ahead), that drift's largest squared displacement since the
-/// last build [m²], and the kinetic energy [J] and largest speed [m/s] after the kick (when
-/// asked for).
-#[derive(Clone, Copy, Debug, Default)]
-struct Finished {
-    kick: Found,
-    drift: Found,
-    max_d2: f64,
-    kinetic_energy: f64,
-    max_speed: f64,
-}
-
-/// The settings step 7 reads (SI units).
-#[derive(Clone, Copy)]
-struct FinishConsts {
-    dt: f64,
-    g: Vec3,
-    lo: Vec3,
-    hi: Vec3,
-    rest: bool,
-}
-
-/// One block of the next step's state, written by step 7 when it runs ahead.
-struct NextBlock<'a> {
-    x: &'a mut [Vec3],
-    v: &'a mut [Vec3],
-    w: &'a mut [Vec3],
-}
-
 /// The next step's drifted state, written by step 7 when it runs ahead, then swapped in.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Ahead {
@@ -1030,11 +979,13 @@ impl Ahead {
     }
 }
 
-/// For each particle slot, its wall contact candidates as `(wall, index)`, in wall order.
+/// Every wall contact candidate as `(slot, wall, index)`, by slot and, for a slot, in
+/// wall order.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct WallIndex {
+    /// `start[s]..start[s + 1]`: the entries of slot s.
     start: Vec<u32>,
-    entries: Vec<(u32, u32)>,
+    entries: Vec<(u32, u32, u32)>,
 }
 
 impl WallIndex {
@@ -1049,15 +1000,20 @@ impl WallIndex {
             start[s + 1] += start[s];
         }
         let mut fill = start.clone();
-        let mut entries = vec![(0u32, 0u32); start[n] as usize];
+        let mut entries = vec![(0u32, 0u32, 0u32); start[n] as usize];
         for (wall, w) in walls.iter().enumerate() {
             for (idx, c) in w.contacts.iter().enumerate() {
                 let s = c.slot as usize;
-                entries[fill[s] as usize] = (wall as u32, idx as u32);
+                entries[fill[s] as usize] = (c.slot, wall as u32, idx as u32);
                 fill[s] += 1;
             }
         }
         WallIndex { start, entries }
+    }
+
+    /// The entries of slots `lo..hi`.
+    fn of_slots(&self, lo: usize, hi: usize) -> &[(u32, u32, u32)] {
+        &self.entries[self.start[lo] as usize..self.start[hi] as usize]
     }
 }
 

@@ -19,7 +19,7 @@ use crate::math::Vec3;
 use rayon::prelude::*;
 use std::array::from_fn;
 
-/// Which compilation of the pair pass runs.
+/// Which compilation of the pair pass (and of step 7, `finish.rs`) runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PairKernel {
     /// Compiled for the build target only (runs anywhere the build runs).
