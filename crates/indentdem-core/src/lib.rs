@@ -15,7 +15,8 @@
 //! - [`materials`]: interaction parameters, resolved once per pair of materials;
 //! - [`particles`]: the structure-of-arrays particle store;
 //! - [`walls`]: analytic walls (plane, inner cylinder, sphere) and their loads;
-//! - [`neighbor`]: cell grid and the half pair list with per-contact history;
+//! - [`neighbor`]: cell grid and the half pair list with per-contact history (its
+//!   blocks go to the threads one by one, `parallel`);
 //! - [`world`]: the state of one simulation and its time step (its last pass over the
 //!   particles, eight at a time, is in `finish`);
 //! - [`stop`]: stop conditions tested every step, and the piston servo's update;
@@ -34,6 +35,7 @@ pub mod integrate;
 pub mod materials;
 pub mod math;
 pub mod neighbor;
+mod parallel;
 pub mod particles;
 pub mod probe;
 pub mod reference;

@@ -906,9 +906,10 @@ impl World {
                 .zip(next)
                 .enumerate()
                 .collect();
-        let blocks: Vec<Finished> = jobs
-            .into_par_iter()
-            .map(|(k, ((((f, t), v), w), next))| {
+        let blocks = crate::parallel::map_blocks(
+            jobs,
+            |(_, ((((f, _), _), _), _))| f.len(),
+            |(k, ((((f, t), v), w), next))| {
                 let first = k * block;
                 for earlier in &pl.spills[..k] {
                     for s in earlier.to_block(k) {
@@ -925,8 +926,8 @@ impl World {
                     }
                 }
                 finish::finish_block(kernel, &mut finish::Block { first, f, t, v, w, next }, &data, &c)
-            })
-            .collect();
+            },
+        );
         // In block order, so the energy has the bits of Particles::kinetic_energy.
         blocks.into_iter().fold(Finished::default(), Finished::then)
     }

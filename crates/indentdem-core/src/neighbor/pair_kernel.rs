@@ -16,7 +16,6 @@ use super::pairs::{Pair, PairList, Spill, Spills};
 use crate::contact::batch::{evaluate_lanes, pair_constants, LawConsts, PairLanes};
 use crate::contact::lanes::{L, M, V3, W};
 use crate::math::Vec3;
-use rayon::prelude::*;
 use std::array::from_fn;
 
 /// Which compilation of the pair pass (and of step 7, `finish.rs`) runs.
@@ -117,17 +116,21 @@ pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: 
         (pairs, force, f, t) = (p_rest, force_rest, f_rest, t_rest);
         blocks.push(Block { first: lo, pairs: p_b, force: force_b, f: f_b, t: t_b, spills });
     }
-    blocks.into_par_iter().for_each(|mut blk| {
-        match kernel {
-            // SAFETY: `available()` was checked above.
-            #[cfg(target_arch = "x86_64")]
-            PairKernel::Avx512 => unsafe { block_avx512(&mut blk, inp) },
-            #[cfg(target_arch = "x86_64")]
-            PairKernel::Avx2 => unsafe { block_avx2(&mut blk, inp) },
-            _ => block::<false>(&mut blk, inp),
-        }
-        blk.spills.group(n_blocks, size);
-    });
+    crate::parallel::map_blocks(
+        blocks,
+        |b| b.pairs.len(),
+        |mut blk| {
+            match kernel {
+                // SAFETY: `available()` was checked above.
+                #[cfg(target_arch = "x86_64")]
+                PairKernel::Avx512 => unsafe { block_avx512(&mut blk, inp) },
+                #[cfg(target_arch = "x86_64")]
+                PairKernel::Avx2 => unsafe { block_avx2(&mut blk, inp) },
+                _ => block::<false>(&mut blk, inp),
+            }
+            blk.spills.group(n_blocks, size);
+        },
+    );
 }
 
 /// The law constants of a batch's eight pairs as lanes.
