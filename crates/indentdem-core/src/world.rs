@@ -491,9 +491,14 @@ impl World {
         self.run_until(steps, &[]).map(|_| ())
     }
 
-    /// One velocity-Verlet step, in the order documented at the top of this module.
+    /// One velocity-Verlet step, in the order documented at the top of this module, on the
+    /// world's threads (as `run`).
     pub fn step(&mut self) -> Result<()> {
-        self.step_then(false, &[]).map(|_| ())
+        match self.pool.clone() {
+            Some(pool) => pool.install(|| self.step_then(false, &[])),
+            None => self.step_then(false, &[]),
+        }
+        .map(|_| ())
     }
 
     /// One step. `more`: the caller takes another step unless a condition of `stops` holds
