@@ -203,7 +203,7 @@ fn lanes(b: &mut Block, p: &ParticleData, c: &FinishConsts, local: usize, out: &
     let Some(nb) = &mut b.next else {
         store3(b.v, local, v_now);
         store3(b.w, local, w_now);
-        rest_measures(p, c, i, v_now, w_now, out);
+        rest_measures(p, c, i, (speed2, w_now, inv_i), out);
         return true;
     };
     // integrate::kick_drift_one and its guard: inside [lo, hi] and finite v, ω.
@@ -224,23 +224,23 @@ fn lanes(b: &mut Block, p: &ParticleData, c: &FinishConsts, local: usize, out: &
     store3(nb.x, local, x_new);
     store3(nb.v, local, v_new);
     store3(nb.w, local, w_new);
-    rest_measures(p, c, i, v_now, w_now, out);
+    rest_measures(p, c, i, (speed2, w_now, inv_i), out);
     for l in 0..W {
         out.max_d2 = out.max_d2.max(d2.0[l]);
     }
     true
 }
 
-/// integrate::kinetic_energy and the speed for lanes `v`, `w` of slots `i..i + W`, added
-/// to `out` lane by lane in slot order (when asked for).
+/// integrate::kinetic_energy and the speed of slots `i..i + W` from the lanes of |v|²
+/// (the kick guard's), ω and 1/I, added to `out` lane by lane in slot order (when asked for).
 #[inline(always)]
-fn rest_measures(p: &ParticleData, c: &FinishConsts, i: usize, v: V3, w: V3, out: &mut Finished) {
+fn rest_measures(p: &ParticleData, c: &FinishConsts, i: usize, (v2, w, inv_i): (L, V3, L), out: &mut Finished) {
     if !c.rest {
         return;
     }
     let half = L::splat(0.5);
-    let ke = half * load(p.mass, i) * v.length_squared() + half * w.length_squared() / load(p.inv_inertia, i);
-    let speed = v.length_squared().sqrt();
+    let ke = half * load(p.mass, i) * v2 + half * w.length_squared() / inv_i;
+    let speed = v2.sqrt();
     for l in 0..W {
         out.kinetic_energy += ke.0[l];
         out.max_speed = out.max_speed.max(speed.0[l]);
