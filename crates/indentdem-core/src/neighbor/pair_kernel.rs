@@ -100,7 +100,35 @@ pub struct PairInputs<'a> {
 /// `f` and `t` (slot order) receive each particle's sum over the contacts of its own
 /// block [N, N·m]; what goes to later blocks is left in the list's spills (see
 /// [`super::pairs`]).
+///
+/// From [`PREFETCH_FROM`] particles on, the pick also prefetches the particle data of the
+/// pair [`PREFETCH_AHEAD`] places ahead; this changes no bit.
 pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: &mut [Vec3], kernel: PairKernel) {
+    let prefetch = list.particle_count() >= PREFETCH_FROM;
+    evaluate_pairs_with(list, inp, f, t, kernel, prefetch);
+}
+
+/// Particle count from which the pair pass prefetches (see [`evaluate_pairs`]). Measured
+/// side by side on one thread (`benches/ab_steps.sh`, tiled beds of 4 contacts per
+/// particle): the prefetch makes the pair pass 0.92x as long at 10^5 particles, 0.89x at
+/// 3·10^5 and 0.93x at 10^6, where the particle data no longer stay in the caches from one
+/// step to the next, but 1.03-1.04x as long at 10^4 and on the 29 000 bed, where they do
+/// and the extra instructions only cost.
+pub const PREFETCH_FROM: usize = 1 << 16;
+
+/// How many pairs ahead of the pick the prefetch reads (8, 12 and 16 measured the same
+/// at 3·10^5 particles; 24 was 1.02x and 48 1.06x as long as 12).
+pub const PREFETCH_AHEAD: usize = 16;
+
+/// [`evaluate_pairs`] with the prefetch chosen by the caller.
+fn evaluate_pairs_with(
+    list: &mut PairList,
+    inp: &PairInputs,
+    f: &mut [Vec3],
+    t: &mut [Vec3],
+    kernel: PairKernel,
+    prefetch: bool,
+) {
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
     let (n, n_blocks, size) = (list.particle_count(), list.block_count(), list.block);
     assert!(f.len() == n && t.len() == n && list.force.len() == list.pairs.len());
@@ -120,13 +148,18 @@ pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: 
         blocks,
         |b| b.pairs.len(),
         |mut blk| {
-            match kernel {
+            match (kernel, prefetch) {
                 // SAFETY: `available()` was checked above.
                 #[cfg(target_arch = "x86_64")]
-                PairKernel::Avx512 => unsafe { block_avx512(&mut blk, inp) },
+                (PairKernel::Avx512, false) => unsafe { block_avx512::<false>(&mut blk, inp) },
                 #[cfg(target_arch = "x86_64")]
-                PairKernel::Avx2 => unsafe { block_avx2(&mut blk, inp) },
-                _ => block::<false>(&mut blk, inp),
+                (PairKernel::Avx512, true) => unsafe { block_avx512::<true>(&mut blk, inp) },
+                #[cfg(target_arch = "x86_64")]
+                (PairKernel::Avx2, false) => unsafe { block_avx2::<false>(&mut blk, inp) },
+                #[cfg(target_arch = "x86_64")]
+                (PairKernel::Avx2, true) => unsafe { block_avx2::<true>(&mut blk, inp) },
+                (_, false) => block::<false, false>(&mut blk, inp),
+                (_, true) => block::<false, true>(&mut blk, inp),
             }
             blk.spills.group(n_blocks, size);
         },
@@ -177,18 +210,18 @@ struct Block<'a> {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-unsafe fn block_avx512(b: &mut Block, inp: &PairInputs) {
-    block::<true>(b, inp)
+unsafe fn block_avx512<const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
+    block::<true, PREFETCH>(b, inp)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn block_avx2(b: &mut Block, inp: &PairInputs) {
-    block::<false>(b, inp)
+unsafe fn block_avx2<const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
+    block::<false, PREFETCH>(b, inp)
 }
 
 #[inline(always)]
-fn block<const HW: bool>(b: &mut Block, inp: &PairInputs) {
+fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
     b.f.fill(Vec3::ZERO);
     b.t.fill(Vec3::ZERO);
     b.spills.list.clear();
@@ -198,6 +231,11 @@ fn block<const HW: bool>(b: &mut Block, inp: &PairInputs) {
     for k in 0..b.pairs.len() {
         // Branch-free pick: pairs with a record, and pairs without one whose spheres touch
         // (the law's creation rule; the others are untouched and skipped).
+        if PREFETCH {
+            if let Some(ahead) = b.pairs.get(k + PREFETCH_AHEAD) {
+                prefetch_particle(inp, ahead.j as usize);
+            }
+        }
         let pr = &b.pairs[k];
         let (i, j) = (pr.i as usize, pr.j as usize);
         let sum = inp.radius[i] + inp.radius[j];
@@ -217,6 +255,29 @@ fn block<const HW: bool>(b: &mut Block, inp: &PairInputs) {
         }
         batch::<HW>(b, inp, &idx, n);
     }
+}
+
+/// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it
+/// reads nothing and changes nothing).
+#[inline(always)]
+fn prefetch_particle(inp: &PairInputs, j: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let line = |p: *const i8| {
+            // SAFETY: a prefetch never faults and never reads into the program; the
+            // address is formed without dereferencing (wrapping_add).
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p) }
+        };
+        line(inp.x.as_ptr().wrapping_add(j) as *const i8);
+        line(inp.v.as_ptr().wrapping_add(j) as *const i8);
+        line(inp.omega.as_ptr().wrapping_add(j) as *const i8);
+        line(inp.radius.as_ptr().wrapping_add(j) as *const i8);
+        line(inp.mass.as_ptr().wrapping_add(j) as *const i8);
+        line(inp.inv_inertia.as_ptr().wrapping_add(j) as *const i8);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (inp, j);
 }
 
 /// Gather the pairs `idx` into lanes, evaluate, and write back the first `n` lanes.
@@ -346,4 +407,95 @@ unsafe fn gather1_avx512(a: &[f64], s: &[usize; W]) -> L {
     let idx: [i64; W] = from_fn(|l| s[l] as i64);
     let g = _mm512_i64gather_pd::<8>(_mm512_loadu_si512(idx.as_ptr() as *const _), a.as_ptr());
     L(std::mem::transmute::<__m512d, [f64; W]>(g))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{seeded_rng, uniform};
+    use crate::materials::ContactParams;
+
+    /// 600 particles of radius 0.45–0.55 mm on a jittered lattice of 0.95 mm, so that
+    /// most neighbours touch; every pair within 0.1 mm of touching listed; random
+    /// velocities; the paper's law (with an arbitrary damping ratio).
+    fn bed() -> (Vec<[Vec3; 3]>, Vec<[f64; 3]>, PairList, LawConsts) {
+        let mut rng = seeded_rng(11);
+        let mut u = |s: f64| (2.0 * uniform(&mut rng) - 1.0) * s;
+        let mut kin = Vec::new();
+        let mut props = Vec::new();
+        for a in 0..600 {
+            let at = Vec3::new((a % 10) as f64, (a / 10 % 10) as f64, (a / 100) as f64) * 0.95e-3;
+            let x = at + Vec3::new(u(5e-5), u(5e-5), u(5e-5));
+            kin.push([x, Vec3::new(u(0.1), u(0.1), u(0.1)), Vec3::new(u(100.0), u(100.0), u(100.0))]);
+            let r = 0.5e-3 + u(0.05e-3);
+            let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+            props.push([r, m, 1.0 / (0.4 * m * r * r)]);
+        }
+        let near = |i: usize, j: usize| {
+            let gap = kin[i][0].distance(kin[j][0]) - props[i][0] - props[j][0];
+            gap < 1e-4
+        };
+        let n = kin.len();
+        let rows: Vec<u32> = (0..n).map(|i| (i + 1..n).filter(|&j| near(i, j)).count() as u32).collect();
+        let mut list = PairList::with_row_lengths(&rows);
+        list.fill_rows(|i, row| {
+            for (pr, j) in row.iter_mut().zip((i + 1..n).filter(|&j| near(i, j))) {
+                *pr = Pair { i: i as u32, j: j as u32, ..Pair::default() };
+            }
+        });
+        let params = ContactParams {
+            k_p: 1e5,
+            k_e: 1e6,
+            k_cp: 1e4,
+            f_ce_per_r: 1.5 * std::f64::consts::PI * 2.0,
+            k_t: 8e5,
+            mu: 0.15,
+            mu_r: 0.01,
+            beta: 0.2,
+            tensile: true,
+        };
+        (kin, props, list, LawConsts::new(&params).expect("tensile"))
+    }
+
+    #[test]
+    fn the_prefetch_changes_no_bit() {
+        let (kin, props, list0, law) = bed();
+        let col = |c: usize| kin.iter().map(|k| k[c]).collect::<Vec<_>>();
+        let prop = |c: usize| props.iter().map(|p| p[c]).collect::<Vec<_>>();
+        let (x, v, omega, radius, mass, inv_inertia) = (col(0), col(1), col(2), prop(0), prop(1), prop(2));
+        let laws = [law];
+        let inp = PairInputs {
+            x: &x,
+            v: &v,
+            omega: &omega,
+            radius: &radius,
+            mass: &mass,
+            inv_inertia: &inv_inertia,
+            laws: &laws,
+            dt: 1e-7,
+        };
+        assert!(list0.block_count() > 1 && list0.pairs.len() > 1500, "{} pairs", list0.pairs.len());
+        for kernel in PairKernel::ALL.into_iter().filter(|k| k.available()) {
+            let run = |prefetch: bool| {
+                let mut list = list0.clone();
+                let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
+                // Twice: contacts are created in the first pass and carried in the second.
+                for _ in 0..2 {
+                    evaluate_pairs_with(&mut list, &inp, &mut f, &mut t, kernel, prefetch);
+                }
+                (list, f, t)
+            };
+            let (a, b) = (run(false), run(true));
+            let active = a.0.active_count();
+            assert!(active > 500 && a.1.iter().any(|f| *f != Vec3::ZERO), "{active} contacts");
+            assert!(a.0.spills.iter().any(|s| !s.list.is_empty()), "some contacts reach a later block");
+            let bits = |v: &[Vec3]| v.iter().flat_map(|a| a.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+            assert_eq!(a.0.pairs, b.0.pairs, "{kernel:?}: histories");
+            assert_eq!(bits(&a.0.force), bits(&b.0.force), "{kernel:?}: pair forces");
+            assert_eq!((bits(&a.1), bits(&a.2)), (bits(&b.1), bits(&b.2)), "{kernel:?}: sums");
+            for (sa, sb) in a.0.spills.iter().zip(&b.0.spills) {
+                assert_eq!((&sa.list, &sa.start), (&sb.list, &sb.start), "{kernel:?}: spills");
+            }
+        }
+    }
 }
