@@ -412,7 +412,12 @@ class Simulation:
     def contacts(self) -> dict[str, np.ndarray]:
         """Particle–particle contact records: ``id_i``, ``id_j`` (M,) ids; ``delta_max`` (M,)
         [m]; ``spring`` (M, 3) [m] tangential spring seen from ``id_i``; ``force_i`` (M, 3)
-        [N] force on ``id_i``."""
+        [N] force on ``id_i`` in the last step.
+
+        Raises:
+            InstabilityError: the last step ended its run with an error before it kept the
+                contact forces (steps that are sure to be followed by another skip them).
+        """
         return dict(self._w.contacts())
 
     def contacts_per_particle(self) -> np.ndarray:
@@ -443,6 +448,10 @@ class Simulation:
         Returns:
             ``(sigma, n)``: (3, 3) float64 [Pa] (row = position component, column = force
             component) and the number of particles in the bin.
+
+        Raises:
+            InstabilityError: the last step's contact forces are unknown (as for
+                :meth:`contacts`).
         """
         sig, n = self._w.bin_stress([float(v) for v in center], [float(v) for v in size])
         return np.array(sig).reshape(3, 3), int(n)

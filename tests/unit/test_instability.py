@@ -78,3 +78,23 @@ def test_simulation_stays_readable_after_an_instability(tmp_path):
     # Reading does not change anything.
     np.testing.assert_array_equal(sim.positions, x)
     assert sim.step_count == steps
+
+
+def test_contact_forces_of_a_failed_step_are_reported_unknown_not_stale():
+    """A step that is to be followed by another does not keep the pair contact forces (a
+    speed-up); if it fails, contacts() and bin_stress() say so instead of returning old ones."""
+    ok = _two_pairs()
+    ok.step(30)  # at the normal time step the pair is pressed together at the end
+    c = ok.contacts()
+    assert len(c["force_i"]) == 1 and np.all(np.isfinite(c["force_i"])) and np.any(c["force_i"] != 0)
+    sig, _ = ok.bin_stress((0, 0, 0), (0.02, 0.02, 0.02))
+    assert np.any(sig != 0)
+
+    sim = _two_pairs()
+    sim.dt = 50.0 * sim.critical_time_step()
+    with pytest.raises(indentdem.InstabilityError):
+        sim.step(10_000)
+    assert sim.contact_count == 1
+    for read in (sim.contacts, lambda: sim.bin_stress((0, 0, 0), (0.02, 0.02, 0.02))):
+        with pytest.raises(indentdem.InstabilityError, match=rf"contact forces of step {sim.step_count} are unknown"):
+            read()

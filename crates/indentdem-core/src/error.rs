@@ -60,6 +60,17 @@ pub enum Error {
         /// The likely cause and remedy.
         cause: String,
     },
+    /// The contact forces of the last step are unknown: a step that was to be followed by
+    /// another in the same run does not record them, and this one ended the run by an error.
+    #[error(
+        "the contact forces of step {step} are unknown: that step ended its run with an error before \
+         they were recorded, so contact forces and the bin stress are unavailable until the next \
+         successful step"
+    )]
+    ForcesNotRecorded {
+        /// The step whose forces are missing.
+        step: u64,
+    },
     /// A reference to a wall that does not exist.
     #[error("no wall with id {0}")]
     NoSuchWall(usize),

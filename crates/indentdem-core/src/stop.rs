@@ -107,7 +107,10 @@ impl World {
     /// Every step but the last that `max_steps` allows does, in its last pass, the next
     /// step's first half kick and drift too, unless a condition on the walls holds after it
     /// (one pass over the particles less per step). The bits are those of single
-    /// [`World::step`]s, and the world is always left at the end of a whole step.
+    /// [`World::step`]s, and the world is always left at the end of a whole step. Such a
+    /// step, if no condition on the particles is given, does not keep the contacts' forces
+    /// for the probes either: they are the last step's whenever the run ends without an
+    /// error (see [`crate::neighbor::PairList::forces_unknown`]).
     pub fn run_until(&mut self, max_steps: u64, stops: &[StopCondition]) -> Result<RunOutcome> {
         for c in stops {
             self.validate_stop(c)?;

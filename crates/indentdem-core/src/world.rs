@@ -7,12 +7,16 @@
 //! 3. neighbour-list rebuild if any particle moved more than half the skin since the
 //!    last build, or a wall did, or walls changed (with spatial sorting of the slots);
 //!    contact histories are carried over by particle id;
-//! 4. particle–particle contact forces: one pass over the pair list through the batched
+//! 4. particle–wall contact forces, one pass per wall over its candidates;
+//! 5. wall loads, summed serially in candidate order; servo drives read them and set
+//!    their walls' velocities for the next step (`stop` module); so the conditions on
+//!    walls are known before the particles' forces;
+//! 6. particle–particle contact forces: one pass over the pair list through the batched
 //!    law (`neighbor::pair_kernel`), by blocks of particles in parallel; each block sums
-//!    its own contacts in pair order and spills the rest to later blocks;
-//! 5. particle–wall contact forces, one pass per wall over its candidates;
-//! 6. wall loads, summed serially in candidate order; servo drives read them and set
-//!    their walls' velocities for the next step (`stop` module);
+//!    its own contacts in pair order and spills the rest to later blocks (steps 4–6 read
+//!    and write disjoint data, so their order changes no bit); each contact's force is
+//!    also kept for the probes, except in a step that is sure to be followed by another in
+//!    the same run (see [`World::run_until`]);
 //! 7. finish and second half kick, in one pass per block: add the spills of earlier
 //!    blocks (block order, pair order), then the wall contacts (wall order), and kick,
 //!    with the guard (non-finite or runaway velocities).
@@ -21,7 +25,10 @@
 //! whenever that step is sure to follow (see [`World::run_until`]), writing it into a
 //! second set of position and velocity arrays that are then swapped in: one pass over
 //! the particles less per step, with the same bits, and a step that ends the run (or
-//! fails) still leaves exactly its own state.
+//! fails) still leaves exactly its own state. Such a step also skips keeping each
+//! contact's force for the probes (step 6), unless a condition on the particles may end
+//! the run after it; so after a normal end of a run the forces are the last step's, and
+//! after a failure in such a step they are marked unknown (`PairList::forces_unknown`).
 //!
 //! Every reduction has a fixed order, so results are bitwise identical for any number
 //! of threads.
@@ -540,19 +547,21 @@ impl World {
             self.rebuild_carrying();
             self.counters.neighbor_ns += lap.lap();
         }
-        // 4. particle–particle contacts.
-        self.compute_pairs();
-        self.counters.pairs_ns += lap.lap();
-        // 5. particle–wall contacts.
+        // 4. particle–wall contacts.
         self.compute_walls();
-        self.counters.walls_ns += lap.lap();
-        // 6. wall loads and servos (they read the walls only, so the conditions on walls
-        //    are known before the particles are finished).
+        // 5. wall loads and servos (they read the walls only, so the conditions on walls
+        //    are known before the particles' forces).
         self.sum_wall_loads();
         self.update_servos();
-        // 7. finish and second half kick, with the guard; ahead when the next step is sure.
+        self.counters.walls_ns += lap.lap();
+        // Whether the next step is sure to follow (then this one runs ahead), and whether a
+        // condition on the particles may still end the run after this step.
         let ahead = more && !stops.iter().any(|c| !c.reads_particles() && self.stop_met(c));
         let rest = ahead && stops.iter().any(StopCondition::reads_particles);
+        // 6. particle–particle contacts; their forces are kept when this step may end the run.
+        self.compute_pairs(!ahead || rest);
+        self.counters.pairs_ns += lap.lap();
+        // 7. finish and second half kick, with the guard; ahead when the next step is sure.
         let done = self.finish(ahead, rest);
         self.time += dt;
         self.step += 1;
@@ -820,7 +829,8 @@ impl World {
 
     // ----- forces -----------------------------------------------------------------------
 
-    fn compute_pairs(&mut self) {
+    /// Step 6; `record`: keep each contact's force in the list (for the probes).
+    fn compute_pairs(&mut self, record: bool) {
         let p = &mut self.particles;
         let inputs = PairInputs {
             x: &p.x,
@@ -832,7 +842,7 @@ impl World {
             laws: &self.laws,
             dt: self.cfg.dt,
         };
-        pair_kernel::evaluate_pairs(&mut self.pairs, &inputs, &mut p.f, &mut p.torque, self.kernel);
+        pair_kernel::evaluate_pairs(&mut self.pairs, &inputs, &mut p.f, &mut p.torque, self.kernel, record);
     }
 
     fn compute_walls(&mut self) {

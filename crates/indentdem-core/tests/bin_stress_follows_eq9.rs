@@ -53,7 +53,7 @@ fn mass() -> f64 {
 fn a_sphere_on_the_base_is_compressed_by_its_weight() {
     let world = stack(1);
     let size = Vec3::new(2e-3, 2e-3, 2e-3);
-    let s = world.bin_stress(Vec3::new(0.0, 0.0, R), size);
+    let s = world.bin_stress(Vec3::new(0.0, 0.0, R), size).unwrap();
     assert_eq!(s.n_particles, 1);
     let v = size.x * size.y * size.z;
     // One contact, with the base, force m·g upwards at r below the centre (δ ≪ r).
@@ -68,7 +68,7 @@ fn a_sphere_on_the_base_is_compressed_by_its_weight() {
 fn the_lower_of_two_stacked_spheres_carries_both_weights() {
     let world = stack(2);
     let size = Vec3::new(2e-3, 2e-3, 1.5e-3);
-    let s = world.bin_stress(Vec3::new(0.0, 0.0, R), size); // holds the lower sphere only
+    let s = world.bin_stress(Vec3::new(0.0, 0.0, R), size).unwrap(); // holds the lower sphere only
     assert_eq!(s.n_particles, 1);
     let v = size.x * size.y * size.z;
     // From below: 2·m·g at r below the centre; from above: −m·g at r above it (the net
@@ -76,12 +76,12 @@ fn the_lower_of_two_stacked_spheres_carries_both_weights() {
     let expected = 3.0 * R * mass() * G / v;
     assert!((s.sigma[2][2] - expected).abs() < 1e-4 * expected, "σ_zz = {} Pa, expected {expected} Pa", s.sigma[2][2]);
     // A bin around both: each contributes; the shared contact counts once per side.
-    let both = world.bin_stress(Vec3::new(0.0, 0.0, 2.0 * R), Vec3::new(2e-3, 2e-3, 4e-3));
+    let both = world.bin_stress(Vec3::new(0.0, 0.0, 2.0 * R), Vec3::new(2e-3, 2e-3, 4e-3)).unwrap();
     assert_eq!(both.n_particles, 2);
     let expected_both = (3.0 + 1.0) * R * mass() * G / (2e-3 * 2e-3 * 4e-3);
     assert!((both.sigma[2][2] - expected_both).abs() < 1e-4 * expected_both);
     // A bin with no particle has no stress.
-    let empty = world.bin_stress(Vec3::new(0.0, 0.0, 8e-3), size);
+    let empty = world.bin_stress(Vec3::new(0.0, 0.0, 8e-3), size).unwrap();
     assert_eq!(empty.n_particles, 0);
     assert_eq!(empty.sigma, [[0.0; 3]; 3]);
 }

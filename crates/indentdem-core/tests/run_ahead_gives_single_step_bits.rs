@@ -26,10 +26,19 @@ fn single_steps(w: &mut World, max_steps: u64, stops: &[StopCondition]) -> inden
     Ok(RunOutcome { steps: max_steps, stopped_by: None })
 }
 
-/// Everything a caller can see of the state.
+/// Everything a caller can see of the state, but the contacts' forces.
 fn fingerprint(w: &World) -> (String, u64, u64, Vec<Vec3>, Vec<Vec3>, f64) {
     let p = w.particles();
     (w.state_digest(), w.step_count(), w.rebuild_count(), p.f.clone(), p.torque.clone(), p.kinetic_energy())
+}
+
+/// The force of every particle–particle contact on its first particle in the last step
+/// (`None` where it is unknown), and the bin stress over the whole column.
+fn contact_forces(w: &World) -> (Vec<Option<Vec3>>, Option<[[f64; 3]; 3]>) {
+    let pl = w.pair_list();
+    let forces = (0..pl.pairs.len()).filter(|&k| pl.pairs[k].active).map(|k| pl.force_on_i(k)).collect();
+    let stress = w.bin_stress(Vec3::ZERO, Vec3::splat(1.0)).ok().map(|s| s.sigma);
+    (forces, stress)
 }
 
 #[test]
@@ -40,6 +49,15 @@ fn run_gives_the_bits_of_single_steps_through_rebuilds_and_wall_contacts() {
     single_steps(&mut single, 400, &[]).unwrap();
     assert!(single.rebuild_count() > 3 && single.wall_contact_count() > 0, "the run exercises rebuilds and walls");
     assert_eq!(fingerprint(&fused), fingerprint(&single));
+    // The run's steps but the last skip keeping the contact forces; the last keeps them.
+    let forces = contact_forces(&fused);
+    assert!(
+        forces.0.len() > 20 && forces.0.iter().all(Option::is_some) && forces.1.is_some(),
+        "{} contacts, stress {:?}",
+        forces.0.len(),
+        forces.1
+    );
+    assert_eq!(forces, contact_forces(&single));
 }
 
 #[test]
@@ -63,6 +81,9 @@ fn run_until_stops_at_the_same_step_for_every_kind_of_condition() {
         assert_eq!(fused_out, single_out, "conditions {stops:?}");
         assert!(single_out.steps > 40, "the stop is not trivial ({single_out:?})");
         assert_eq!(fingerprint(&fused), fingerprint(&single), "conditions {stops:?}");
+        let forces = contact_forces(&fused);
+        assert!(forces.0.iter().all(Option::is_some) && forces.1.is_some(), "conditions {stops:?}");
+        assert_eq!(forces, contact_forces(&single), "conditions {stops:?}");
         cases.push(single_out);
     }
     assert_ne!(cases[0].steps, cases[1].steps, "the two conditions hold at different steps");
@@ -99,5 +120,13 @@ fn a_blow_up_gives_the_same_error_and_state_as_single_steps() {
         assert_eq!(a.to_string(), b.to_string());
         assert_eq!(a.to_string().contains("left the domain"), leave_the_box, "{a}");
         assert_eq!(fingerprint(&fused), fingerprint(&single), "{a}");
+        // The failed step was to be followed by another, so it did not keep the contact
+        // forces: they are reported unknown, not stale.
+        let (known, unknown) = (contact_forces(&single), contact_forces(&fused));
+        assert!(known.1.is_some() && unknown.1.is_none(), "{a}");
+        assert!(!unknown.0.is_empty() || leave_the_box, "the colliding pair is in contact");
+        assert!(unknown.0.iter().all(Option::is_none) && known.0.iter().all(Option::is_some), "{a}");
+        let err = fused.bin_stress(Vec3::ZERO, Vec3::splat(1.0)).unwrap_err().to_string();
+        assert!(err.contains("contact forces of step") && err.contains("unknown"), "{err}");
     }
 }

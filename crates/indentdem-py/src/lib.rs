@@ -41,7 +41,7 @@ fn py_err(e: Error) -> PyErr {
     match e {
         Error::InvalidParameter { .. } | Error::NoSuchWall(_) => ConfigError::new_err(msg),
         Error::OverlapAtStart { .. } | Error::ParticleInsideWall { .. } => OverlapError::new_err(msg),
-        Error::Instability { .. } => InstabilityError::new_err(msg),
+        Error::Instability { .. } | Error::ForcesNotRecorded { .. } => InstabilityError::new_err(msg),
         Error::Checkpoint { .. } => CheckpointError::new_err(msg),
     }
 }
@@ -323,7 +323,8 @@ impl PyWorld {
         let p = self.inner.particles();
         let pl = self.inner.pair_list();
         let active: Vec<_> = (0..pl.pairs.len()).filter(|&k| pl.pairs[k].active).collect();
-        let force: Vec<Vec3> = active.iter().map(|&k| pl.force_on_i(k)).collect();
+        let force = active.iter().map(|&k| pl.force_on_i(k)).collect::<Option<Vec<Vec3>>>();
+        let force = force.ok_or_else(|| py_err(Error::ForcesNotRecorded { step: self.inner.step_count() }))?;
         let active: Vec<_> = active.iter().map(|&k| &pl.pairs[k]).collect();
         let d = PyDict::new(py);
         d.set_item("id_i", PyArray1::from_vec(py, active.iter().map(|c| p.tag[c.i as usize]).collect()))?;
@@ -433,7 +434,7 @@ impl PyWorld {
         for (k, &v) in size.iter().enumerate() {
             indentdem_core::error::require_positive(&format!("size[{k}]"), v, "m").map_err(py_err)?;
         }
-        let s = self.inner.bin_stress(Vec3::from_array(center), Vec3::from_array(size));
+        let s = self.inner.bin_stress(Vec3::from_array(center), Vec3::from_array(size)).map_err(py_err)?;
         Ok((s.sigma.iter().flatten().copied().collect(), s.n_particles))
     }
     fn request_rebuild(&mut self) {

@@ -99,13 +99,22 @@ pub struct PairInputs<'a> {
 /// Evaluate every pair of `list` with `kernel` (which must be [`PairKernel::available`]).
 /// `f` and `t` (slot order) receive each particle's sum over the contacts of its own
 /// block [N, N·m]; what goes to later blocks is left in the list's spills (see
-/// [`super::pairs`]).
+/// [`super::pairs`]). `record`: also write each contact's force into `list.force` (three
+/// stores per contact and the array's memory traffic, 5 % of a step on the 29 000 bed),
+/// for the probes; `list.forces_unknown` is set when it did not.
 ///
 /// From [`PREFETCH_FROM`] particles on, the pick also prefetches the particle data of the
 /// pair [`PREFETCH_AHEAD`] places ahead; this changes no bit.
-pub fn evaluate_pairs(list: &mut PairList, inp: &PairInputs, f: &mut [Vec3], t: &mut [Vec3], kernel: PairKernel) {
+pub fn evaluate_pairs(
+    list: &mut PairList,
+    inp: &PairInputs,
+    f: &mut [Vec3],
+    t: &mut [Vec3],
+    kernel: PairKernel,
+    record: bool,
+) {
     let prefetch = list.particle_count() >= PREFETCH_FROM;
-    evaluate_pairs_with(list, inp, f, t, kernel, prefetch);
+    evaluate_pairs_with(list, inp, f, t, kernel, record, prefetch);
 }
 
 /// Particle count from which the pair pass prefetches (see [`evaluate_pairs`]). Measured
@@ -127,12 +136,14 @@ fn evaluate_pairs_with(
     f: &mut [Vec3],
     t: &mut [Vec3],
     kernel: PairKernel,
+    record: bool,
     prefetch: bool,
 ) {
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
     let (n, n_blocks, size) = (list.particle_count(), list.block_count(), list.block);
     assert!(f.len() == n && t.len() == n && list.force.len() == list.pairs.len());
     let bounds = list.blocks();
+    list.forces_unknown = !record;
     let PairList { pairs, force, spills, .. } = list;
     let (mut pairs, mut force, mut f, mut t) = (&mut pairs[..], &mut force[..], f, t);
     let mut blocks = Vec::with_capacity(n_blocks);
@@ -142,7 +153,7 @@ fn evaluate_pairs_with(
         let (f_b, f_rest) = std::mem::take(&mut f).split_at_mut(hi - lo);
         let (t_b, t_rest) = std::mem::take(&mut t).split_at_mut(hi - lo);
         (pairs, force, f, t) = (p_rest, force_rest, f_rest, t_rest);
-        blocks.push(Block { first: lo, pairs: p_b, force: force_b, f: f_b, t: t_b, spills });
+        blocks.push(Block { first: lo, pairs: p_b, force: force_b, record, f: f_b, t: t_b, spills });
     }
     crate::parallel::map_blocks(
         blocks,
@@ -203,6 +214,8 @@ struct Block<'a> {
     first: usize,
     pairs: &'a mut [Pair],
     force: &'a mut [Vec3],
+    /// Whether to write `force`.
+    record: bool,
     f: &'a mut [Vec3],
     t: &'a mut [Vec3],
     spills: &'a mut Spills,
@@ -360,7 +373,9 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
         pr.hist.delta_max = r.delta_max.0[l];
         pr.hist.spring = get(&r.spring, l);
         let (f, t_i, t_j) = (get(&r.force_i, l), get(&r.torque_i, l), get(&r.torque_j, l));
-        b.force[k] = f;
+        if b.record {
+            b.force[k] = f;
+        }
         let (i, j) = (pr.i as usize - b.first, pr.j as usize - b.first);
         b.f[i] += f;
         b.t[i] += t_i;
@@ -476,16 +491,16 @@ mod tests {
         };
         assert!(list0.block_count() > 1 && list0.pairs.len() > 1500, "{} pairs", list0.pairs.len());
         for kernel in PairKernel::ALL.into_iter().filter(|k| k.available()) {
-            let run = |prefetch: bool| {
+            let run = |prefetch: bool, record: bool| {
                 let mut list = list0.clone();
                 let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
                 // Twice: contacts are created in the first pass and carried in the second.
                 for _ in 0..2 {
-                    evaluate_pairs_with(&mut list, &inp, &mut f, &mut t, kernel, prefetch);
+                    evaluate_pairs_with(&mut list, &inp, &mut f, &mut t, kernel, record, prefetch);
                 }
                 (list, f, t)
             };
-            let (a, b) = (run(false), run(true));
+            let (a, b, unrecorded) = (run(false, true), run(true, true), run(false, false));
             let active = a.0.active_count();
             assert!(active > 500 && a.1.iter().any(|f| *f != Vec3::ZERO), "{active} contacts");
             assert!(a.0.spills.iter().any(|s| !s.list.is_empty()), "some contacts reach a later block");
@@ -496,6 +511,14 @@ mod tests {
             for (sa, sb) in a.0.spills.iter().zip(&b.0.spills) {
                 assert_eq!((&sa.list, &sa.start), (&sb.list, &sb.start), "{kernel:?}: spills");
             }
+            // Without recording: the same histories and sums, no pair force written.
+            let c = unrecorded;
+            assert_eq!(a.0.pairs, c.0.pairs, "{kernel:?}: histories");
+            assert_eq!((bits(&a.1), bits(&a.2)), (bits(&c.1), bits(&c.2)), "{kernel:?}: sums");
+            assert!(!a.0.forces_unknown && c.0.forces_unknown);
+            assert!(
+                c.0.force.iter().all(|f| *f == Vec3::ZERO) && (0..c.0.pairs.len()).all(|k| c.0.force_on_i(k).is_none())
+            );
         }
     }
 }

@@ -11,8 +11,10 @@
 //! particle's sum has one fixed order: its own block's contacts in pair order, the other
 //! blocks' spills, the walls.
 //!
-//! `force[k]` keeps the force of pair k on its first particle in the last step (zero
-//! without a contact record), for probes such as the stress bin.
+//! `force[k]` keeps the force of pair k on its first particle in the last step, for probes
+//! such as the stress bin. A step that is sure to be followed by another in the same run
+//! does not write it (see `World::step_then`); `forces_unknown` says when it lacks the
+//! last step's forces.
 
 use crate::contact::ContactHistory;
 use crate::math::Vec3;
@@ -106,8 +108,13 @@ pub struct PairList {
     pub pairs: Vec<Pair>,
     /// `fwd_start[i]..fwd_start[i+1]`: pairs whose first particle is i.
     pub fwd_start: Vec<u32>,
-    /// Force of each pair on its first particle in the last step [N] (zero without record).
+    /// Force of each pair with a contact record on its first particle in the last step that
+    /// recorded forces [N] (zero for a new list; stale for pairs without a record).
     pub force: Vec<Vec3>,
+    /// Whether `force` lacks the forces of the last step: false for a new list and after a
+    /// step that kept them (every step that can end a run normally); true after one that
+    /// did not (it was to be followed by another, and ended the run by an error).
+    pub forces_unknown: bool,
     /// Per block: what its contacts send to later blocks (scratch, reused every step).
     pub spills: Vec<Spills>,
     /// Particles per block ([`block_size`] of the particle count).
@@ -129,7 +136,14 @@ impl PairList {
         let total = total as usize;
         let block = block_size(n);
         let spills = vec![Spills::default(); n.div_ceil(block)];
-        PairList { pairs: vec![Pair::default(); total], fwd_start, force: vec![Vec3::ZERO; total], spills, block }
+        PairList {
+            pairs: vec![Pair::default(); total],
+            fwd_start,
+            force: vec![Vec3::ZERO; total],
+            forces_unknown: false,
+            spills,
+            block,
+        }
     }
 
     /// Each block in order: the slots `lo..hi` of its particles and its number of pairs.
@@ -178,8 +192,9 @@ impl PairList {
         self.pairs.iter().filter(|p| p.active).count()
     }
 
-    /// Force on the first particle of pair `k` in the last step [N].
-    pub fn force_on_i(&self, k: usize) -> Vec3 {
-        self.force[k]
+    /// Force on the first particle of pair `k` (with a contact record) in the last step [N],
+    /// or `None` when the last step did not keep forces (see `forces_unknown`).
+    pub fn force_on_i(&self, k: usize) -> Option<Vec3> {
+        (!self.forces_unknown).then(|| self.force[k])
     }
 }

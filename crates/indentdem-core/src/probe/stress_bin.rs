@@ -10,6 +10,7 @@
 //! count.
 
 use crate::contact::kinematics::pair_geometry;
+use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::world::World;
 
@@ -36,8 +37,12 @@ fn add_dyad(s: &mut [[f64; 3]; 3], b: Vec3, f: Vec3) {
 impl World {
     /// The stress of Eq 9 in the axis-aligned box with centre `center` [m] and edge lengths
     /// `size` [m] (the paper's dynamic bin is 5.2 × 5.2 × 4.2 mm with its top face at the
-    /// indenter tip).
-    pub fn bin_stress(&self, center: Vec3, size: Vec3) -> StressSample {
+    /// indenter tip). Fails with [`Error::ForcesNotRecorded`] when the last step did not keep
+    /// the contact forces (a run that ended by an error).
+    pub fn bin_stress(&self, center: Vec3, size: Vec3) -> Result<StressSample> {
+        if self.pairs.forces_unknown {
+            return Err(Error::ForcesNotRecorded { step: self.step_count() });
+        }
         let p = &self.particles;
         let (lo, hi) = (center - 0.5 * size, center + 0.5 * size);
         let inside = |s: usize| p.x[s].cmpge(lo).all() && p.x[s].cmplt(hi).all();
@@ -53,7 +58,7 @@ impl World {
             }
             // Branch vectors to the mid-overlap point, as the contact law uses them.
             let (_, _, branch_i, branch_j) = pair_geometry(p.x[i], p.x[j], p.radius[i], p.radius[j]);
-            let f_i = self.pairs.force_on_i(k);
+            let f_i = self.pairs.force[k];
             if in_i {
                 add_dyad(&mut sum, branch_i, f_i);
             }
@@ -74,6 +79,6 @@ impl World {
             }
         }
         let n_particles = (0..p.len()).filter(|&s| inside(s)).count() as u32;
-        StressSample { sigma, n_particles, volume }
+        Ok(StressSample { sigma, n_particles, volume })
     }
 }
