@@ -415,8 +415,10 @@ class Simulation:
         [N] force on ``id_i`` in the last step.
 
         Raises:
-            InstabilityError: the last step ended its run with an error before it kept the
-                contact forces (steps that are sure to be followed by another skip them).
+            InstabilityError: the last step's contact forces are unknown: it ended its run with
+                an error before it kept them (steps that are sure to be followed by another
+                skip them), or the simulation was loaded from a checkpoint of an older version
+                that lacks them; the next successful step records them again.
         """
         return dict(self._w.contacts())
 

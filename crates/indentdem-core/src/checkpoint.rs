@@ -1,7 +1,10 @@
 //! Checkpoints: the complete state (particles, walls, contact histories, time, step,
 //! random-generator state) in a versioned MessagePack format with field names, written
 //! to a temporary file and renamed, so a crash never leaves a half-written checkpoint.
-//! Continuing from a checkpoint gives bitwise the same trajectory as never stopping.
+//! Continuing from a checkpoint gives bitwise the same trajectory as never stopping. The
+//! contacts' forces of the last step are saved too (optional fields, so files written
+//! before them still load, with those forces marked unknown), so the probes read the same
+//! values before and after loading.
 //!
 //! Also the state digest: a SHA-256 of all particle state and contact histories in a
 //! canonical (id) order, for reproducibility checks.
@@ -16,6 +19,7 @@ use crate::world::{World, WorldConfig};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+use std::collections::HashMap;
 use std::io::Write;
 use std::path::Path;
 
@@ -43,6 +47,10 @@ struct WallState {
     contacts: Vec<(u32, ContactHistory)>,
     #[serde(default)]
     servo: Option<PistonServo>,
+    /// (force [N], torque [N·m], contact point [m]) of each of `contacts` in the last step
+    /// (absent from files written before they were saved).
+    #[serde(default)]
+    contact_loads: Vec<(Vec3, Vec3, Vec3)>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -56,6 +64,10 @@ struct Snapshot {
     x_ref: Vec<Vec3>,
     walls: Vec<WallState>,
     contacts: Vec<(u32, u32, ContactHistory)>,
+    /// Force of each of `contacts` on its first particle in the last step [N]; empty when
+    /// unknown (after a failed step) and in files written before they were saved.
+    #[serde(default)]
+    contact_forces: Vec<Vec3>,
     time: f64,
     step: u64,
     rebuilds: u64,
@@ -74,6 +86,11 @@ impl World {
     /// Serialize the complete state to bytes.
     pub fn to_checkpoint_bytes(&self) -> Vec<u8> {
         let contacts = self.carried_pair_contacts();
+        let pl = &self.pairs;
+        let contact_forces = match pl.forces_unknown {
+            true => Vec::new(),
+            false => pl.pairs.iter().zip(&pl.force).filter(|(p, _)| p.active).map(|(_, &f)| f).collect(),
+        };
         let carried_walls = self.carried_wall_contacts();
         let walls = self
             .walls
@@ -90,6 +107,7 @@ impl World {
                 load: w.load,
                 contacts,
                 servo: w.servo.clone(),
+                contact_loads: w.contacts.iter().filter(|c| c.active).map(|c| (c.force, c.torque, c.point)).collect(),
             })
             .collect();
         let snap = Snapshot {
@@ -102,6 +120,7 @@ impl World {
             x_ref: self.x_ref.clone(),
             walls,
             contacts,
+            contact_forces,
             time: self.time,
             step: self.step,
             rebuilds: self.rebuilds,
@@ -190,12 +209,20 @@ impl World {
         }
         let s_needs_rebuild = s.needs_rebuild;
         let user_state = s.user_state;
+        // The last step's contact forces, by the tags of the contact (first particle first).
+        let pair_forces: Option<HashMap<(u32, u32), Vec3>> = (s.contact_forces.len() == s.contacts.len())
+            .then(|| s.contacts.iter().zip(&s.contact_forces).map(|(&(a, b, _), &f)| ((a, b), f)).collect());
+        let mut wall_loads: Vec<Option<HashMap<u32, (Vec3, Vec3, Vec3)>>> = Vec::new();
         let materials = MaterialTable::new(s.n_materials, &s.interactions)?;
         let mut carried_walls = Vec::new();
         let walls = s
             .walls
             .into_iter()
             .map(|w| {
+                wall_loads.push(
+                    (w.contact_loads.len() == w.contacts.len())
+                        .then(|| w.contacts.iter().zip(&w.contact_loads).map(|(&(t, _), &l)| (t, l)).collect()),
+                );
                 carried_walls.push(w.contacts);
                 let params = (0..materials.len() as u32)
                     .map(|m| w.material.params_against(materials.interaction(m, m)))
@@ -228,10 +255,44 @@ impl World {
             s.contacts,
             carried_walls,
         )?;
+        world.restore_contact_forces(pair_forces, wall_loads);
         // A rebuild that was due when the checkpoint was written is still due.
         world.needs_rebuild = s_needs_rebuild;
         world.user_state = user_state;
         Ok(world)
+    }
+
+    /// Put the saved forces of the last step back on the rebuilt contacts (matched by the
+    /// particles' ids; a pair saved the other way round gets the opposite force). Without
+    /// them (an older file, or forces unknown when saved), the forces are marked unknown.
+    fn restore_contact_forces(
+        &mut self,
+        pairs: Option<HashMap<(u32, u32), Vec3>>,
+        walls: Vec<Option<HashMap<u32, (Vec3, Vec3, Vec3)>>>,
+    ) {
+        let tag = &self.particles.tag;
+        let pl = &mut self.pairs;
+        let mut known = pairs.is_some() && walls.iter().all(Option::is_some);
+        if let Some(saved) = &pairs {
+            for (p, f) in pl.pairs.iter().zip(pl.force.iter_mut()).filter(|(p, _)| p.active) {
+                let (a, b) = (tag[p.i as usize], tag[p.j as usize]);
+                match (saved.get(&(a, b)), saved.get(&(b, a))) {
+                    (Some(&s), _) => *f = s,
+                    (None, Some(&s)) => *f = -s,
+                    (None, None) => known = false,
+                }
+            }
+        }
+        for (w, saved) in self.walls.iter_mut().zip(&walls) {
+            let Some(saved) = saved else { continue };
+            for c in w.contacts.iter_mut().filter(|c| c.active) {
+                match saved.get(&tag[c.slot as usize]) {
+                    Some(&(f, t, x)) => (c.force, c.torque, c.point) = (f, t, x),
+                    None => known = false,
+                }
+            }
+        }
+        pl.forces_unknown = !known;
     }
 
     /// SHA-256 (hex) of all particle state (id order: position, velocity, angular velocity,

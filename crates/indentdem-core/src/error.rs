@@ -61,11 +61,12 @@ pub enum Error {
         cause: String,
     },
     /// The contact forces of the last step are unknown: a step that was to be followed by
-    /// another in the same run does not record them, and this one ended the run by an error.
+    /// another in the same run does not record them, and this one ended the run by an error;
+    /// or the world was loaded from a checkpoint written before they were saved.
     #[error(
         "the contact forces of step {step} are unknown: that step ended its run with an error before \
-         they were recorded, so contact forces and the bin stress are unavailable until the next \
-         successful step"
+         they were recorded, or the world was loaded from a checkpoint of an older version that lacks \
+         them; contact forces and the bin stress are available again after the next successful step"
     )]
     ForcesNotRecorded {
         /// The step whose forces are missing.

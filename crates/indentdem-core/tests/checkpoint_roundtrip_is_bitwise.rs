@@ -37,6 +37,23 @@ fn save_and_load(world: &World, name: &str) -> World {
     loaded.unwrap()
 }
 
+/// The last step's contact forces as bits, `None` when unknown: each pair's by particle ids
+/// (lower id first, the force on it), sorted, and the bin stress over the whole column
+/// (which adds the wall contacts' forces at their contact points).
+type Bits = [u64; 3];
+fn contact_forces(w: &World) -> Option<(Vec<((u32, u32), Bits)>, Vec<u64>)> {
+    let (tag, pl) = (&w.particles().tag, w.pair_list());
+    let bits = |v: Vec3| v.to_array().map(f64::to_bits);
+    let mut pairs = Vec::new();
+    for k in (0..pl.pairs.len()).filter(|&k| pl.pairs[k].active) {
+        let (a, b, f) = (tag[pl.pairs[k].i as usize], tag[pl.pairs[k].j as usize], pl.force_on_i(k)?);
+        pairs.push(if a < b { ((a, b), bits(f)) } else { ((b, a), bits(-f)) });
+    }
+    pairs.sort();
+    let stress = w.bin_stress(Vec3::ZERO, Vec3::splat(1.0)).ok()?;
+    Some((pairs, stress.sigma.iter().flatten().map(|s| s.to_bits()).collect()))
+}
+
 fn assert_checkpoint_error(result: indentdem_core::Result<World>, path: &Path, what: &str) -> String {
     match result {
         Err(Error::Checkpoint { path: p, reason }) => {
@@ -59,6 +76,7 @@ fn load_bytes(bytes: &[u8], name: &str) -> (indentdem_core::Result<World>, std::
 #[test]
 fn resumed_run_is_bitwise_the_uninterrupted_run() {
     let reference = uninterrupted(TOTAL);
+    let mut touching = false;
     for n in [1, 37, 150, 299] {
         let mut first = common::column(N_PARTICLES, SEED);
         first.run(n).unwrap();
@@ -66,6 +84,10 @@ fn resumed_run_is_bitwise_the_uninterrupted_run() {
         let mut resumed = save_and_load(&first, "resume.ckpt");
         assert_eq!(resumed.state_digest(), digest_at_save, "loading changes the state (N = {n})");
         assert_eq!((resumed.step_count(), resumed.time()), (first.step_count(), first.time()));
+        // The probes read the same contact forces before the next step.
+        let forces = contact_forces(&first).expect("known after a run");
+        touching |= forces.0.len() > 20 && first.wall_contact_count() > 0;
+        assert_eq!(contact_forces(&resumed), Some(forces), "contact forces after loading (N = {n})");
         resumed.run(TOTAL - n).unwrap();
         first.run(TOTAL - n).unwrap();
         assert_eq!(first.state_digest(), reference.state_digest(), "saving perturbs the run (N = {n})");
@@ -76,6 +98,7 @@ fn resumed_run_is_bitwise_the_uninterrupted_run() {
         );
     }
     assert!(reference.contact_count() > 50, "the run must carry contact histories");
+    assert!(touching, "some save must fall while pairs and walls are in contact");
 }
 
 #[test]

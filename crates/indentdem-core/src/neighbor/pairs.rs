@@ -111,9 +111,10 @@ pub struct PairList {
     /// Force of each pair with a contact record on its first particle in the last step that
     /// recorded forces [N] (zero for a new list; stale for pairs without a record).
     pub force: Vec<Vec3>,
-    /// Whether `force` lacks the forces of the last step: false for a new list and after a
-    /// step that kept them (every step that can end a run normally); true after one that
-    /// did not (it was to be followed by another, and ended the run by an error).
+    /// Whether `force` lacks the forces of the last step: false for a new list, after a step
+    /// that kept them (every step that can end a run normally) and after loading a
+    /// checkpoint that holds them; true after a step that did not (it was to be followed by
+    /// another, and ended the run by an error) and after loading an older checkpoint.
     pub forces_unknown: bool,
     /// Per block: what its contacts send to later blocks (scratch, reused every step).
     pub spills: Vec<Spills>,
