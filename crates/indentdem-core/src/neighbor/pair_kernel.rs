@@ -99,9 +99,10 @@ pub struct PairInputs<'a> {
 /// Evaluate every pair of `list` with `kernel` (which must be [`PairKernel::available`]).
 /// `f` and `t` (slot order) receive each particle's sum over the contacts of its own
 /// block [N, N·m]; what goes to later blocks is left in the list's spills (see
-/// [`super::pairs`]). `record`: also write each contact's force into `list.force` (three
-/// stores per contact and the array's memory traffic, 5 % of a step on the 29 000 bed),
-/// for the probes; `list.forces_unknown` is set when it did not.
+/// [`super::pairs`]). `record`: also write each contact's force into `list.force`, for the
+/// probes; `list.forces_unknown` is set when it does not. Not recording saves three stores
+/// per contact and the array's memory traffic: 0.95–1.005x the step time side by side on
+/// the 29 000 bed (within the noise of a sitting), 0.97x at 10^6 particles.
 ///
 /// From [`PREFETCH_FROM`] particles on, the pick also prefetches the particle data of the
 /// pair [`PREFETCH_AHEAD`] places ahead; this changes no bit.
@@ -473,7 +474,7 @@ mod tests {
     }
 
     #[test]
-    fn the_prefetch_changes_no_bit() {
+    fn neither_the_prefetch_nor_unrecorded_forces_change_a_bit() {
         let (kin, props, list0, law) = bed();
         let col = |c: usize| kin.iter().map(|k| k[c]).collect::<Vec<_>>();
         let prop = |c: usize| props.iter().map(|p| p[c]).collect::<Vec<_>>();

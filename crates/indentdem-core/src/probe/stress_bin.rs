@@ -37,8 +37,8 @@ fn add_dyad(s: &mut [[f64; 3]; 3], b: Vec3, f: Vec3) {
 impl World {
     /// The stress of Eq 9 in the axis-aligned box with centre `center` [m] and edge lengths
     /// `size` [m] (the paper's dynamic bin is 5.2 × 5.2 × 4.2 mm with its top face at the
-    /// indenter tip). Fails with [`Error::ForcesNotRecorded`] when the last step did not keep
-    /// the contact forces (a run that ended by an error).
+    /// indenter tip). Fails with [`Error::ForcesNotRecorded`] when the last step's contact
+    /// forces are unknown (see [`crate::neighbor::PairList::forces_unknown`]).
     pub fn bin_stress(&self, center: Vec3, size: Vec3) -> Result<StressSample> {
         if self.pairs.forces_unknown {
             return Err(Error::ForcesNotRecorded { step: self.step_count() });
