@@ -501,11 +501,7 @@ impl World {
     /// One velocity-Verlet step, in the order documented at the top of this module, on the
     /// world's threads (as `run`).
     pub fn step(&mut self) -> Result<()> {
-        match self.pool.clone() {
-            Some(pool) => pool.install(|| self.step_then(false, &[])),
-            None => self.step_then(false, &[]),
-        }
-        .map(|_| ())
+        self.run(1)
     }
 
     /// One step. `more`: the caller takes another step unless a condition of `stops` holds
@@ -842,7 +838,8 @@ impl World {
             laws: &self.laws,
             dt: self.cfg.dt,
         };
-        pair_kernel::evaluate_pairs(&mut self.pairs, &inputs, &mut p.f, &mut p.torque, self.kernel, record);
+        let prefetch = p.len() >= pair_kernel::PREFETCH_FROM;
+        pair_kernel::evaluate_pairs(&mut self.pairs, &inputs, &mut p.f, &mut p.torque, self.kernel, record, prefetch);
     }
 
     fn compute_walls(&mut self) {

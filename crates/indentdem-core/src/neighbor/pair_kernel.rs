@@ -96,30 +96,8 @@ pub struct PairInputs<'a> {
     pub dt: f64,
 }
 
-/// Evaluate every pair of `list` with `kernel` (which must be [`PairKernel::available`]).
-/// `f` and `t` (slot order) receive each particle's sum over the contacts of its own
-/// block [N, N·m]; what goes to later blocks is left in the list's spills (see
-/// [`super::pairs`]). `record`: also write each contact's force into `list.force`, for the
-/// probes; `list.forces_unknown` is set when it does not. Not recording saves three stores
-/// per contact and the array's memory traffic: 0.95–1.005x the step time side by side on
-/// the 29 000 bed (within the noise of a sitting), 0.97x at 10^6 particles.
-///
-/// From [`PREFETCH_FROM`] particles on, the pick also prefetches the particle data of the
-/// pair [`PREFETCH_AHEAD`] places ahead; this changes no bit.
-pub fn evaluate_pairs(
-    list: &mut PairList,
-    inp: &PairInputs,
-    f: &mut [Vec3],
-    t: &mut [Vec3],
-    kernel: PairKernel,
-    record: bool,
-) {
-    let prefetch = list.particle_count() >= PREFETCH_FROM;
-    evaluate_pairs_with(list, inp, f, t, kernel, record, prefetch);
-}
-
-/// Particle count from which the pair pass prefetches (see [`evaluate_pairs`]). Measured
-/// side by side on one thread (`benches/ab_steps.sh`, tiled beds of 4 contacts per
+/// Particle count from which the world has the pair pass prefetch (see [`evaluate_pairs`]).
+/// Measured side by side on one thread (`benches/ab_steps.sh`, tiled beds of 4 contacts per
 /// particle): the prefetch makes the pair pass 0.92x as long at 10^5 particles, 0.89x at
 /// 3·10^5 and 0.93x at 10^6, where the particle data no longer stay in the caches from one
 /// step to the next, but 1.03-1.04x as long at 10^4 and on the 29 000 bed, where they do
@@ -130,8 +108,17 @@ pub const PREFETCH_FROM: usize = 1 << 16;
 /// at 3·10^5 particles; 24 was 1.02x and 48 1.06x as long as 12).
 pub const PREFETCH_AHEAD: usize = 16;
 
-/// [`evaluate_pairs`] with the prefetch chosen by the caller.
-fn evaluate_pairs_with(
+/// Evaluate every pair of `list` with `kernel` (which must be [`PairKernel::available`]).
+/// `f` and `t` (slot order) receive each particle's sum over the contacts of its own
+/// block [N, N·m]; what goes to later blocks is left in the list's spills (see
+/// [`super::pairs`]). `record`: also write each contact's force into `list.force`, for the
+/// probes; `list.forces_unknown` is set when it does not. Not recording saves three stores
+/// per contact and the array's memory traffic: 0.95–1.005x the step time side by side on
+/// the 29 000 bed (within the noise of a sitting), 0.97x at 10^6 particles.
+///
+/// `prefetch`: the pick also prefetches the particle data of the pair [`PREFETCH_AHEAD`]
+/// places ahead (worth it from [`PREFETCH_FROM`] particles on); this changes no bit.
+pub fn evaluate_pairs(
     list: &mut PairList,
     inp: &PairInputs,
     f: &mut [Vec3],
@@ -497,7 +484,7 @@ mod tests {
                 let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
                 // Twice: contacts are created in the first pass and carried in the second.
                 for _ in 0..2 {
-                    evaluate_pairs_with(&mut list, &inp, &mut f, &mut t, kernel, record, prefetch);
+                    evaluate_pairs(&mut list, &inp, &mut f, &mut t, kernel, record, prefetch);
                 }
                 (list, f, t)
             };
