@@ -34,6 +34,12 @@ struct Header {
     version: u32,
 }
 
+/// A wall contact's force [N], torque [N·m] and contact point [m] in the last step.
+type ContactLoad = (Vec3, Vec3, Vec3);
+
+/// Per wall, the saved [`ContactLoad`] of each contact by particle id (`None`: not saved).
+type SavedWallLoads = Vec<Option<HashMap<u32, ContactLoad>>>;
+
 #[derive(Serialize, Deserialize)]
 struct WallState {
     name: String,
@@ -50,7 +56,7 @@ struct WallState {
     /// (force [N], torque [N·m], contact point [m]) of each of `contacts` in the last step
     /// (absent from files written before they were saved).
     #[serde(default)]
-    contact_loads: Vec<(Vec3, Vec3, Vec3)>,
+    contact_loads: Vec<ContactLoad>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -212,7 +218,7 @@ impl World {
         // The last step's contact forces, by the tags of the contact (first particle first).
         let pair_forces: Option<HashMap<(u32, u32), Vec3>> = (s.contact_forces.len() == s.contacts.len())
             .then(|| s.contacts.iter().zip(&s.contact_forces).map(|(&(a, b, _), &f)| ((a, b), f)).collect());
-        let mut wall_loads: Vec<Option<HashMap<u32, (Vec3, Vec3, Vec3)>>> = Vec::new();
+        let mut wall_loads: SavedWallLoads = Vec::new();
         let materials = MaterialTable::new(s.n_materials, &s.interactions)?;
         let mut carried_walls = Vec::new();
         let walls = s
@@ -265,11 +271,7 @@ impl World {
     /// Put the saved forces of the last step back on the rebuilt contacts (matched by the
     /// particles' ids; a pair saved the other way round gets the opposite force). Without
     /// them (an older file, or forces unknown when saved), the forces are marked unknown.
-    fn restore_contact_forces(
-        &mut self,
-        pairs: Option<HashMap<(u32, u32), Vec3>>,
-        walls: Vec<Option<HashMap<u32, (Vec3, Vec3, Vec3)>>>,
-    ) {
+    fn restore_contact_forces(&mut self, pairs: Option<HashMap<(u32, u32), Vec3>>, walls: SavedWallLoads) {
         let tag = &self.particles.tag;
         let pl = &mut self.pairs;
         let mut known = pairs.is_some() && walls.iter().all(Option::is_some);

@@ -41,7 +41,8 @@ fn save_and_load(world: &World, name: &str) -> World {
 /// (lower id first, the force on it), sorted, and the bin stress over the whole column
 /// (which adds the wall contacts' forces at their contact points).
 type Bits = [u64; 3];
-fn contact_forces(w: &World) -> Option<(Vec<((u32, u32), Bits)>, Vec<u64>)> {
+type ContactForces = (Vec<((u32, u32), Bits)>, Vec<u64>);
+fn contact_forces(w: &World) -> Option<ContactForces> {
     let (tag, pl) = (&w.particles().tag, w.pair_list());
     let bits = |v: Vec3| v.to_array().map(f64::to_bits);
     let mut pairs = Vec::new();
