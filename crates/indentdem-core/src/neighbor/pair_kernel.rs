@@ -229,7 +229,31 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
     let x = inp.x;
     let mut idx = [0usize; W];
     let mut n = 0;
-    for k in 0..b.pairs.len() {
+    let mut k0 = 0;
+    #[cfg(target_arch = "x86_64")]
+    if HW {
+        // Eight pairs at a time (the same test, lane by lane); the scalar loop below
+        // picks the last len % 8.
+        let mut picked = [0usize; 2 * W];
+        while k0 + W <= b.pairs.len() {
+            if PREFETCH {
+                for ahead in b.pairs.iter().skip(k0 + PREFETCH_AHEAD).take(W) {
+                    prefetch_particle(inp, ahead.j as usize);
+                }
+            }
+            // SAFETY: HW is set only in the AVX-512 build; k0 + 8 <= len, n < 8.
+            n = unsafe { pick8_avx512(b.pairs, k0, x, inp.radius, &mut picked, n) };
+            if n >= W {
+                let first: &[usize; W] = picked[..W].try_into().expect("8 lanes");
+                batch::<HW>(b, inp, first, W);
+                picked.copy_within(W.., 0);
+                n -= W;
+            }
+            k0 += W;
+        }
+        idx[..n].copy_from_slice(&picked[..n]);
+    }
+    for k in k0..b.pairs.len() {
         // Branch-free pick: pairs with a record, and pairs without one whose spheres touch
         // (the law's creation rule; the others are untouched and skipped).
         if PREFETCH {
@@ -257,6 +281,52 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
         batch::<HW>(b, inp, &idx, n);
     }
 }
+
+/// The scalar pick of pairs `k0..k0 + 8` by AVX-512: appends the picked pair indices, in
+/// order, to `picked[n..]` and returns the new count. The same operations as the scalar
+/// pick (the distance squared as ((dx·dx + dy·dy) + dz·dz), no fused multiply-add, and
+/// "not greater", so NaN picks), so the same pairs.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn pick8_avx512(
+    pairs: &[Pair],
+    k0: usize,
+    x: &[Vec3],
+    radius: &[f64],
+    picked: &mut [usize; 2 * W],
+    n: usize,
+) -> usize {
+    use std::arch::x86_64::*;
+    use std::mem::{offset_of, size_of};
+    assert!(k0 + W <= pairs.len() && n < W);
+    const S: i64 = size_of::<Pair>() as i64;
+    let chunk = &pairs[k0..k0 + W];
+    debug_assert!(chunk.iter().all(|p| (p.i as usize) < x.len() && (p.j as usize) < x.len()));
+    // i and j are adjacent (Pair is repr(C)): one 64-bit gather reads both, i in the low half.
+    let at = (chunk.as_ptr() as *const u8).wrapping_add(offset_of!(Pair, i)) as *const i64;
+    let ij = _mm512_i64gather_epi64::<1>(_mm512_set_epi64(7 * S, 6 * S, 5 * S, 4 * S, 3 * S, 2 * S, S, 0), at);
+    let i = _mm512_and_si512(ij, _mm512_set1_epi64(0xffff_ffff));
+    let j = _mm512_srli_epi64::<32>(ij);
+    let (i3, j3) = (_mm512_add_epi64(_mm512_slli_epi64::<1>(i), i), _mm512_add_epi64(_mm512_slli_epi64::<1>(j), j));
+    let xs = x.as_ptr() as *const f64;
+    let d = |c: usize| {
+        let p = xs.wrapping_add(c);
+        _mm512_sub_pd(_mm512_i64gather_pd::<8>(i3, p), _mm512_i64gather_pd::<8>(j3, p))
+    };
+    let (dx, dy, dz) = (d(0), d(1), d(2));
+    let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    let sum = _mm512_add_pd(_mm512_i64gather_pd::<8>(i, radius.as_ptr()), _mm512_i64gather_pd::<8>(j, radius.as_ptr()));
+    let apart = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d2, _mm512_mul_pd(sum, sum));
+    let active = chunk.iter().enumerate().fold(0u8, |m, (l, p)| m | (u8::from(p.active) << l));
+    let pick = !apart | active;
+    let ks = _mm512_add_epi64(_mm512_set1_epi64(k0 as i64), _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0));
+    _mm512_storeu_si512(picked.as_mut_ptr().add(n) as *mut _, _mm512_maskz_compress_epi64(pick, ks));
+    n + pick.count_ones() as usize
+}
+
+const _: () = assert!(std::mem::offset_of!(Pair, j) == std::mem::offset_of!(Pair, i) + 4);
+const _: () = assert!(std::mem::size_of::<usize>() == 8, "the AVX-512 pick stores indices as 64-bit lanes");
 
 /// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it
 /// reads nothing and changes nothing).
@@ -507,6 +577,56 @@ mod tests {
             assert!(
                 c.0.force.iter().all(|f| *f == Vec3::ZERO) && (0..c.0.pairs.len()).all(|k| c.0.force_on_i(k).is_none())
             );
+        }
+    }
+
+    /// The AVX-512 pick takes exactly the pairs the scalar rule takes, in order, at every
+    /// offset in the list: touching exactly (d² = (r_i + r_j)², on a grid of quarter units,
+    /// so no rounding), apart, overlapping, with and without a record, and with a NaN
+    /// position (picked, as `!(d² > s²)` is true for NaN).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx512_pick_is_the_scalar_pick() {
+        if !PairKernel::Avx512.available() {
+            eprintln!("no AVX-512 on this CPU: nothing to compare");
+            return;
+        }
+        let mut rng = seeded_rng(5);
+        let mut q = |n: f64| (uniform(&mut rng) * n).floor() * 0.25;
+        let n = 24;
+        let mut x: Vec<Vec3> = (0..n).map(|_| Vec3::new(q(8.0), q(8.0), q(4.0))).collect();
+        x[7].y = f64::NAN;
+        let mut radius: Vec<f64> = (0..n).map(|_| 0.25 + q(3.0)).collect();
+        // Exact touches of 0 with 1 and with 3 (pairs 0 and 2, without a record).
+        x[..4].copy_from_slice(&[Vec3::ZERO, Vec3::X, Vec3::new(0.0, 0.75, 0.0), Vec3::new(0.75, 1.0, 0.0)]);
+        radius[..4].copy_from_slice(&[0.5, 0.5, 0.25, 0.75]);
+        let pairs: Vec<Pair> = (0..n)
+            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+            .enumerate()
+            .map(|(k, (i, j))| Pair { i: i as u32, j: j as u32, active: k % 3 == 1, ..Pair::default() })
+            .collect();
+        let rule = |p: &Pair| {
+            let sum = radius[p.i as usize] + radius[p.j as usize];
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let pick = p.active | !(x[p.i as usize].distance_squared(x[p.j as usize]) > sum * sum);
+            pick
+        };
+        let sum2 = |p: &Pair| (radius[p.i as usize] + radius[p.j as usize]).powi(2);
+        let d2 = |p: &Pair| x[p.i as usize].distance_squared(x[p.j as usize]);
+        let fresh = || pairs.iter().filter(|p| !p.active);
+        assert!(fresh().filter(|p| d2(p) == sum2(p)).count() >= 2, "exact touches");
+        assert!(fresh().filter(|p| d2(p).is_nan()).count() >= 3, "NaN distances");
+        assert!(fresh().filter(|p| d2(p) > sum2(p)).count() >= 50, "pairs apart");
+        assert!(fresh().filter(|p| d2(p) < sum2(p)).count() >= 10, "overlaps");
+        for k0 in 0..=pairs.len() - W {
+            for n0 in [0, 3, 7] {
+                let mut picked = [usize::MAX; 2 * W];
+                // SAFETY: the CPU has AVX-512 (checked above).
+                let n1 = unsafe { pick8_avx512(&pairs, k0, &x, &radius, &mut picked, n0) };
+                let want: Vec<usize> = (k0..k0 + W).filter(|&k| rule(&pairs[k])).collect();
+                assert_eq!(&picked[n0..n1], &want[..], "pairs {k0}..{}, {n0} picked before", k0 + W);
+                assert!(picked[..n0].iter().all(|&k| k == usize::MAX), "the earlier picks are kept");
+            }
         }
     }
 }

@@ -20,17 +20,19 @@ use crate::contact::ContactHistory;
 use crate::math::Vec3;
 use rayon::prelude::*;
 
-/// One neighbour pair of the list.
+/// One neighbour pair of the list (48 bytes; `repr(C)` because the AVX-512 pick of
+/// `pair_kernel.rs` reads `i` and `j` together as one 64-bit word).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
 pub struct Pair {
     /// Slot of the first particle (i < j).
     pub i: u32,
     /// Slot of the second particle.
     pub j: u32,
-    /// Whether a contact record exists (created on first touch, deleted on detachment).
-    pub active: bool,
     /// Index of the pair's contact parameters in the material table.
     pub params: u32,
+    /// Whether a contact record exists (created on first touch, deleted on detachment).
+    pub active: bool,
     /// Contact history (δ_max, tangential spring seen from i).
     pub hist: ContactHistory,
 }
