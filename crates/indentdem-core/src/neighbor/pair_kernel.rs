@@ -130,6 +130,9 @@ pub fn evaluate_pairs(
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
     let (n, n_blocks, size) = (list.particle_count(), list.block_count(), list.block);
     assert!(f.len() == n && t.len() == n && list.force.len() == list.pairs.len());
+    // The batch gathers every input at the slots the pick checked against x and radius.
+    assert!([inp.x, inp.v, inp.omega].iter().all(|a| a.len() == n), "one position, velocity, ω per particle");
+    assert!([inp.radius, inp.mass, inp.inv_inertia].iter().all(|a| a.len() == n), "one r, m, 1/I per particle");
     let bounds = list.blocks();
     list.forces_unknown = !record;
     let PairList { pairs, force, spills, .. } = list;
@@ -282,10 +285,11 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
     }
 }
 
-/// The scalar pick of pairs `k0..k0 + 8` by AVX-512: appends the picked pair indices, in
-/// order, to `picked[n..]` and returns the new count. The same operations as the scalar
-/// pick (the distance squared as ((dx·dx + dy·dy) + dz·dz), no fused multiply-add, and
-/// "not greater", so NaN picks), so the same pairs.
+/// The pick of pairs `k0..k0 + 8` by AVX-512: appends the picked pair indices, in order,
+/// to `picked[n..]` and returns the new count. The same operations as the scalar pick (the
+/// distance squared as ((dx·dx + dy·dy) + dz·dz), no fused multiply-add, and "not
+/// greater", so NaN picks), so the same pairs. Panics, as the scalar pick's indexing does,
+/// when a slot is out of `x` or `radius`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
@@ -302,12 +306,15 @@ unsafe fn pick8_avx512(
     assert!(k0 + W <= pairs.len() && n < W);
     const S: i64 = size_of::<Pair>() as i64;
     let chunk = &pairs[k0..k0 + W];
-    debug_assert!(chunk.iter().all(|p| (p.i as usize) < x.len() && (p.j as usize) < x.len()));
     // i and j are adjacent (Pair is repr(C)): one 64-bit gather reads both, i in the low half.
     let at = (chunk.as_ptr() as *const u8).wrapping_add(offset_of!(Pair, i)) as *const i64;
     let ij = _mm512_i64gather_epi64::<1>(_mm512_set_epi64(7 * S, 6 * S, 5 * S, 4 * S, 3 * S, 2 * S, S, 0), at);
     let i = _mm512_and_si512(ij, _mm512_set1_epi64(0xffff_ffff));
     let j = _mm512_srli_epi64::<32>(ij);
+    // The gathers below read x[i], x[j], radius[i], radius[j]: every slot must be in both.
+    let len = _mm512_set1_epi64(x.len().min(radius.len()) as i64);
+    let outside = _mm512_cmpge_epu64_mask(i, len) | _mm512_cmpge_epu64_mask(j, len);
+    assert!(outside == 0, "pairs {k0}..{}: a slot is out of the {} particles", k0 + W, x.len().min(radius.len()));
     let (i3, j3) = (_mm512_add_epi64(_mm512_slli_epi64::<1>(i), i), _mm512_add_epi64(_mm512_slli_epi64::<1>(j), j));
     let xs = x.as_ptr() as *const f64;
     let d = |c: usize| {
@@ -369,7 +376,8 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
     let of = |a: &[Vec3], s: &[usize; W]| {
         #[cfg(target_arch = "x86_64")]
         if HW {
-            // SAFETY: HW is set only in the AVX-512 build; every slot is < a.len().
+            // SAFETY: HW is set only in the AVX-512 build; every slot passed the pick's
+            // bounds check, and every input has one entry per particle (evaluate_pairs).
             return unsafe { gather3_avx512(a, s) };
         }
         V3 { x: L(from_fn(|l| a[s[l]].x)), y: L(from_fn(|l| a[s[l]].y)), z: L(from_fn(|l| a[s[l]].z)) }
@@ -580,6 +588,31 @@ mod tests {
         }
     }
 
+    /// A pair whose slot is not a particle stops the pass with a panic (every kernel),
+    /// before any gather reads outside the arrays.
+    #[test]
+    #[should_panic(expected = "out of")]
+    fn a_slot_outside_the_particles_panics() {
+        let (kin, props, mut list, law) = bed();
+        let col = |c: usize| kin.iter().map(|k| k[c]).collect::<Vec<_>>();
+        let prop = |c: usize| props.iter().map(|p| p[c]).collect::<Vec<_>>();
+        let (x, v, omega, radius, mass, inv_inertia) = (col(0), col(1), col(2), prop(0), prop(1), prop(2));
+        let laws = [law];
+        let inp = PairInputs {
+            x: &x,
+            v: &v,
+            omega: &omega,
+            radius: &radius,
+            mass: &mass,
+            inv_inertia: &inv_inertia,
+            laws: &laws,
+            dt: 1e-7,
+        };
+        list.pairs[3].j = x.len() as u32 + 5;
+        let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
+        evaluate_pairs(&mut list, &inp, &mut f, &mut t, PairKernel::best(), true, false);
+    }
+
     /// The AVX-512 pick takes exactly the pairs the scalar rule takes, in order, at every
     /// offset in the list: touching exactly (d² = (r_i + r_j)², on a grid of quarter units,
     /// so no rounding), apart, overlapping, with and without a record, and with a NaN
@@ -628,5 +661,14 @@ mod tests {
                 assert!(picked[..n0].iter().all(|&k| k == usize::MAX), "the earlier picks are kept");
             }
         }
+        // A slot outside the particles stops it before a gather reads there.
+        let mut bad = pairs.clone();
+        bad[13].j = n as u32;
+        let caught = std::panic::catch_unwind(|| {
+            // SAFETY: as above.
+            unsafe { pick8_avx512(&bad, 8, &x, &radius, &mut [0; 2 * W], 0) }
+        });
+        let message = caught.expect_err("a panic").downcast::<String>().expect("a message");
+        assert!(message.contains("a slot is out of the 24 particles"), "{message}");
     }
 }
