@@ -12,18 +12,8 @@ STEPS=${1:-5000}
 THREADS=${2:-"1 2"}
 HERE=$(cd "$(dirname "$0")/.." && pwd)
 PEERS=${3:-$HERE/../shared/peers}
-[ -d "$PEERS" ] || { echo "no peers folder at $PEERS (give it as the third argument)" >&2; exit 2; }
-BED="$PEERS/work/bed_dense.lig.data.gz"
+source "$HERE/benches/peers_setup.sh"
 
-if ! command -v liggghts >/dev/null || ! command -v lmp >/dev/null; then
-  echo "installing liggghts and lammps from Debian's packages" >&2
-  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts lammps >/dev/null
-fi
-command -v indentdem >/dev/null || { echo "indentdem is not installed: pip install ." >&2; exit 2; }
-
-WORK=$(mktemp -d)
-cp -r "$PEERS" "$WORK/" && chmod -R u+w "$WORK/peers"
-rate() { sed -n 's/^particle_steps_per_s=//p' | tail -n 1; }
 ours() {
   indentdem bench --bed "$BED" --steps "$STEPS" --threads "$1" 2>/dev/null \
     | python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); print(d["particle_steps_per_s"], d["contacts_per_particle"], d["state_digest"][:12])'

@@ -20,17 +20,8 @@ STEPS=${1:-3000}
 ROUNDS=${2:-2}
 HERE=$(cd "$(dirname "$0")/.." && pwd)
 PEERS=${3:-$HERE/../shared/peers}
-[ -d "$PEERS" ] || { echo "no peers folder at $PEERS (give it as the third argument)" >&2; exit 2; }
-BED="$PEERS/work/bed_dense.lig.data.gz"
-if ! command -v liggghts >/dev/null || ! command -v lmp >/dev/null; then
-  echo "installing liggghts and lammps from Debian's packages" >&2
-  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts lammps >/dev/null
-fi
-command -v indentdem >/dev/null || { echo "indentdem is not installed: pip install ." >&2; exit 2; }
+source "$HERE/benches/peers_setup.sh"
 command -v taskset >/dev/null || { echo "taskset (util-linux) is needed" >&2; exit 2; }
-
-WORK=$(mktemp -d)
-cp -r "$PEERS" "$WORK/" && chmod -R u+w "$WORK/peers"
 # Before any timing: the bed relaxed under indentdem's law (cached on first use) and the
 # peers' restart files (rebuilt on first use, by 2 MPI ranks that OpenMPI binds to both
 # cores, whatever taskset says).
@@ -39,7 +30,6 @@ indentdem bench --bed "$BED" --steps 10 --threads 1 >/dev/null 2>&1
 bash "$WORK/peers/run_liggghts.sh" 1 10 >/dev/null
 bash "$WORK/peers/run_lammps.sh" 1 10 >/dev/null
 
-rate() { sed -n 's/^particle_steps_per_s=//p' | tail -n 1; }
 # ours CORE OUT: bench runs on CORE, one JSON rate per line in OUT, until killed.
 ours() {
   while true; do
