@@ -499,7 +499,33 @@ mod tests {
     /// 600 particles of radius 0.45–0.55 mm on a jittered lattice of 0.95 mm, so that
     /// most neighbours touch; every pair within 0.1 mm of touching listed; random
     /// velocities; the paper's law (with an arbitrary damping ratio).
-    fn bed() -> (Vec<[Vec3; 3]>, Vec<[f64; 3]>, PairList, LawConsts) {
+    /// The particle arrays of [`bed`], slot order.
+    struct Columns {
+        x: Vec<Vec3>,
+        v: Vec<Vec3>,
+        omega: Vec<Vec3>,
+        radius: Vec<f64>,
+        mass: Vec<f64>,
+        inv_inertia: Vec<f64>,
+    }
+
+    impl Columns {
+        /// The pass's inputs over these arrays with the law table `laws`, Δt = 0.1 µs.
+        fn inputs<'a>(&'a self, laws: &'a [LawConsts]) -> PairInputs<'a> {
+            PairInputs {
+                x: &self.x,
+                v: &self.v,
+                omega: &self.omega,
+                radius: &self.radius,
+                mass: &self.mass,
+                inv_inertia: &self.inv_inertia,
+                laws,
+                dt: 1e-7,
+            }
+        }
+    }
+
+    fn bed() -> (Columns, PairList, LawConsts) {
         let mut rng = seeded_rng(11);
         let mut u = |s: f64| (2.0 * uniform(&mut rng) - 1.0) * s;
         let mut kin = Vec::new();
@@ -535,26 +561,18 @@ mod tests {
             beta: 0.2,
             tensile: true,
         };
-        (kin, props, list, LawConsts::new(&params).expect("tensile"))
+        let col = |c: usize| kin.iter().map(|k| k[c]).collect::<Vec<_>>();
+        let prop = |c: usize| props.iter().map(|p| p[c]).collect::<Vec<_>>();
+        let columns =
+            Columns { x: col(0), v: col(1), omega: col(2), radius: prop(0), mass: prop(1), inv_inertia: prop(2) };
+        (columns, list, LawConsts::new(&params).expect("tensile"))
     }
 
     #[test]
     fn neither_the_prefetch_nor_unrecorded_forces_change_a_bit() {
-        let (kin, props, list0, law) = bed();
-        let col = |c: usize| kin.iter().map(|k| k[c]).collect::<Vec<_>>();
-        let prop = |c: usize| props.iter().map(|p| p[c]).collect::<Vec<_>>();
-        let (x, v, omega, radius, mass, inv_inertia) = (col(0), col(1), col(2), prop(0), prop(1), prop(2));
+        let (columns, list0, law) = bed();
         let laws = [law];
-        let inp = PairInputs {
-            x: &x,
-            v: &v,
-            omega: &omega,
-            radius: &radius,
-            mass: &mass,
-            inv_inertia: &inv_inertia,
-            laws: &laws,
-            dt: 1e-7,
-        };
+        let (inp, x) = (columns.inputs(&laws), &columns.x);
         assert!(list0.block_count() > 1 && list0.pairs.len() > 1500, "{} pairs", list0.pairs.len());
         for kernel in PairKernel::ALL.into_iter().filter(|k| k.available()) {
             let run = |prefetch: bool, record: bool| {
@@ -593,21 +611,9 @@ mod tests {
     #[test]
     #[should_panic(expected = "out of")]
     fn a_slot_outside_the_particles_panics() {
-        let (kin, props, mut list, law) = bed();
-        let col = |c: usize| kin.iter().map(|k| k[c]).collect::<Vec<_>>();
-        let prop = |c: usize| props.iter().map(|p| p[c]).collect::<Vec<_>>();
-        let (x, v, omega, radius, mass, inv_inertia) = (col(0), col(1), col(2), prop(0), prop(1), prop(2));
+        let (columns, mut list, law) = bed();
         let laws = [law];
-        let inp = PairInputs {
-            x: &x,
-            v: &v,
-            omega: &omega,
-            radius: &radius,
-            mass: &mass,
-            inv_inertia: &inv_inertia,
-            laws: &laws,
-            dt: 1e-7,
-        };
+        let (inp, x) = (columns.inputs(&laws), &columns.x);
         list.pairs[3].j = x.len() as u32 + 5;
         let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
         evaluate_pairs(&mut list, &inp, &mut f, &mut t, PairKernel::best(), true, false);
