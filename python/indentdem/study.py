@@ -81,8 +81,12 @@ def best_layout(work: list[float], cores: int, threads: int | None = None) -> tu
 
 
 def _worker_init() -> None:
-    # SIGTERM (a scheduler's warning) checkpoints and stops a run as Ctrl-C does.
+    # SIGTERM (a scheduler's warning) checkpoints and stops a run as Ctrl-C does. SIGINT,
+    # which the main process sends its workers to stop them, too: a process started in
+    # the background by a script (`indentdem run ... &`, nohup) starts with SIGINT
+    # ignored, and the workers would inherit that and run on.
     signal.signal(signal.SIGTERM, signal.default_int_handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _indent_task(config_toml: str, spec: tuple, bed_dir: str, run_dir: str, threads: int) -> dict:

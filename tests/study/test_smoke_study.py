@@ -239,3 +239,23 @@ def test_sigterm_to_the_main_process_checkpoints_the_workers_and_resumes_to_the_
     assert p.returncode == 130, err.decode()
     _resume(out)
     assert physics_columns(read_csv(out / "summary.csv")) == physics_columns(read_csv(study.out / "summary.csv"))
+
+
+def test_sigterm_stops_the_workers_of_a_study_started_with_sigint_ignored(tmp_path):
+    """A study started in the background by a script (`indentdem run ... &`, nohup) starts
+    with SIGINT ignored, and so would its workers: SIGTERM to the main process must still
+    stop the runs under way, checkpointed, rather than wait for them to finish."""
+    out = tmp_path / "background"
+    args = [*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in SETS), "--set=indent.zeta=0.01",
+            "--out", str(out), "--jobs", "2"]
+    p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    _wait_for(out / "runs")  # the sweep has begun; each run now takes tens of seconds
+    time.sleep(1.0)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err.decode()
+    runs = sorted((out / "runs").iterdir())
+    assert runs, "the sweep had begun"
+    interrupted = [r.name for r in runs if (r / "run.ckpt").exists() and not (r / "run.json").exists()]
+    assert interrupted, f"no run was stopped mid-way: {[(r.name, sorted(f.name for f in r.iterdir())) for r in runs]}"
