@@ -80,7 +80,13 @@ def best_layout(work: list[float], cores: int, threads: int | None = None) -> tu
     return min(options or [(1, threads or cores)], key=lambda jt: (makespan(work, *jt), jt[0]))
 
 
-def _worker_init() -> None:
+#: In a worker of the study's own process pool: set once the study is stopping.
+_STOP = None
+
+
+def _worker_init(stop=None) -> None:
+    global _STOP
+    _STOP = stop
     # SIGTERM (a scheduler's warning) checkpoints and stops a run as Ctrl-C does. SIGINT,
     # which the main process sends its workers to stop them, too: a process started in
     # the background by a script (`indentdem run ... &`, nohup) starts with SIGINT
@@ -91,6 +97,9 @@ def _worker_init() -> None:
 
 def _indent_task(config_toml: str, spec: tuple, bed_dir: str, run_dir: str, threads: int) -> dict:
     """One run, in whatever process or machine the executor chose (picklable arguments)."""
+    if _STOP is not None and _STOP.is_set():
+        # A worker stopped in one run goes on to the next it was sent: start none.
+        raise KeyboardInterrupt
     cfg = validate(parse_toml(config_toml, "config.toml"), "config.toml")
     return protocol.run_indentation(cfg, RunSpec(*spec), bed_dir, run_dir, threads=threads)
 
@@ -178,8 +187,10 @@ class Study:
                 _indent_task(*a)
         else:
             own = executor is None
+            spawn = multiprocessing.get_context("spawn")
+            stop = spawn.Event()
             ex = executor or cf.ProcessPoolExecutor(
-                max_workers=jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init
+                max_workers=jobs, mp_context=spawn, initializer=_worker_init, initargs=(stop,)
             )
             try:
                 futures = [ex.submit(_indent_task, *a) for a in args]
@@ -187,6 +198,7 @@ class Study:
                     f.result()
             except BaseException:
                 if own:
+                    stop.set()  # before the SIGINT, so that no worker starts another run
                     _interrupt_workers(ex)
                     ex.shutdown(wait=True, cancel_futures=True)
                 raise

@@ -19,7 +19,7 @@ import pytest
 from indentdem.config import load_config
 from indentdem.measure import projected_area
 from indentdem.simulation import Simulation
-from indentdem.study import SUMMARY_COLUMNS, Study, plan_runs
+from indentdem.study import SUMMARY_COLUMNS, Study, estimated_steps, plan_runs
 
 # Checkpoint often, so that interruptions land mid-stage with a checkpoint behind them.
 SETS = ("output.checkpoint_interval_s=0.3",)
@@ -244,18 +244,23 @@ def test_sigterm_to_the_main_process_checkpoints_the_workers_and_resumes_to_the_
 def test_sigterm_stops_the_workers_of_a_study_started_with_sigint_ignored(tmp_path):
     """A study started in the background by a script (`indentdem run ... &`, nohup) starts
     with SIGINT ignored, and so would its workers: SIGTERM to the main process must still
-    stop the runs under way, checkpointed, rather than wait for them to finish."""
+    stop the two runs under way, checkpointed, rather than wait for them to finish, and
+    no worker may go on to a run it was sent but had not begun."""
     out = tmp_path / "background"
-    args = [*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in SETS), "--set=indent.zeta=0.01",
-            "--out", str(out), "--jobs", "2"]
+    sets = (*SETS, "indent.zeta=0.01")  # each run now takes seconds
+    args = [*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in sets), "--out", str(out), "--jobs", "2"]
     p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-    _wait_for(out / "runs")  # the sweep has begun; each run now takes tens of seconds
-    time.sleep(1.0)
+    cfg = load_config("smoke", sets=sets)
+    specs = plan_runs(cfg)
+    first_two = sorted(specs, key=lambda s: -estimated_steps(cfg, s, cfg.dt_over_zeta))[:2]
+    for s in first_two:
+        _wait_for(out / "runs" / s.run_id / "progress.json")
+    time.sleep(0.5)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err.decode()
-    runs = sorted((out / "runs").iterdir())
-    assert runs, "the sweep had begun"
-    interrupted = [r.name for r in runs if (r / "run.ckpt").exists() and not (r / "run.json").exists()]
-    assert interrupted, f"no run was stopped mid-way: {[(r.name, sorted(f.name for f in r.iterdir())) for r in runs]}"
+    runs = {r.name: sorted(f.name for f in r.iterdir()) for r in (out / "runs").iterdir()}
+    assert sorted(runs) == sorted(s.run_id for s in first_two), runs  # no other run began
+    for name, files in runs.items():
+        assert "run.ckpt" in files and "run.json" not in files, (name, files)  # stopped mid-way
