@@ -19,6 +19,11 @@ from indentdem.io import atomic
 
 PROGRESS_FILE = "progress.json"
 
+#: A progress file not rewritten for this long [s] belongs to no running stage or run (one
+#: stopped earlier that a resumed study has not reached yet), and is not shown. A running
+#: one is rewritten about once a second.
+STALE_S = 120.0
+
 
 class ProgressFile:
     """Writes one stage's or run's progress (rate-limited to once per ``every`` seconds)."""
@@ -101,7 +106,7 @@ class Monitor:
                 d = json.loads(f.read_text())
             except (OSError, ValueError):
                 continue
-            if not d.get("finished"):
+            if not d.get("finished") and time.time() - float(d.get("updated", 0.0)) <= STALE_S:
                 out.append(d)
         return out
 

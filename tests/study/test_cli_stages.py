@@ -53,11 +53,15 @@ def test_heartbeat_lines_name_stage_time_rate_and_eta(tmp_path):
     p.update(stage="indent", steps=1000, t_s=1e-3, fraction=0.5, h_over_r=0.125)
     ProgressFile(tmp_path / "runs" / "b" / "progress.json", "b").update(
         stage="done", steps=1, t_s=0.0, finished=True, force=True)
+    # A run stopped by an earlier invocation, not yet resumed: its file is old.
+    stale = tmp_path / "runs" / "c" / "progress.json"
+    ProgressFile(stale, "c").update(stage="indent", steps=7, t_s=0.0, fraction=0.1, force=True)
+    stale.write_text(json.dumps({**json.loads(stale.read_text()), "updated": time.time() - 600.0}))
     log = io.StringIO()
     with Monitor(tmp_path, live=False, heartbeat_s=0.1, stream=log):
         time.sleep(0.35)
     lines = log.getvalue().splitlines()
-    assert lines and all("a: indent" in line for line in lines)  # finished runs are not shown
+    assert lines and all("a: indent" in line for line in lines)  # finished and stale runs are not shown
     assert "h/r_i = 0.125" in lines[0] and "steps/s" in lines[0] and "50 %" in lines[0] and "ETA 0:00:00" in lines[0]
 
 
