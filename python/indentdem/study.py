@@ -188,7 +188,7 @@ class Study:
         else:
             own = executor is None
             spawn = multiprocessing.get_context("spawn")
-            stop = spawn.Event()
+            stop = spawn.Event() if own else None
             ex = executor or cf.ProcessPoolExecutor(
                 max_workers=jobs, mp_context=spawn, initializer=_worker_init, initargs=(stop,)
             )

@@ -247,7 +247,7 @@ def test_sigterm_stops_the_workers_of_a_study_started_with_sigint_ignored(tmp_pa
     stop the two runs under way, checkpointed, rather than wait for them to finish, and
     no worker may go on to a run it was sent but had not begun."""
     out = tmp_path / "background"
-    sets = (*SETS, "indent.zeta=0.01")  # each run now takes seconds
+    sets = (*SETS, "indent.zeta=0.002")  # each run now takes 10 s or more
     args = [*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in sets), "--out", str(out), "--jobs", "2"]
     p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
