@@ -56,6 +56,12 @@ def estimated_steps(cfg: StudyConfig, spec: RunSpec, dt_over_zeta: float) -> flo
     return travel / spec.speed(cfg) / (spec.zeta * dt_over_zeta)
 
 
+def longest_first(cfg: StudyConfig, specs: list[RunSpec]) -> list[RunSpec]:
+    """The order in which a study starts its runs: by estimated steps, most first (ties in
+    plan order), so that the last to finish is short."""
+    return sorted(specs, key=lambda s: -estimated_steps(cfg, s, cfg.dt_over_zeta))
+
+
 #: Parallel efficiency of a run on T threads relative to T single-thread runs (measured:
 #: 1.85–1.95 from 1 to 2 threads on the 29 000-particle bed).
 THREAD_EFFICIENCY = 0.93
@@ -167,11 +173,8 @@ class Study:
         protocol.check_bin_fits(self.cfg, bed)
         log(f"bed: {bed['particles']} particles, height {1e3 * bed['bed_height_m']:.2f} mm, packing "
             f"{bed['packing_fraction']:.3f}, base force / weight {bed['base_force_over_weight']:.5f}")
-        # Longest runs first, so the last to finish is short.
-        dt0 = self.cfg.dt_over_zeta
-        steps = {s.run_id: estimated_steps(self.cfg, s, dt0) for s in todo}
-        todo.sort(key=lambda s: -steps[s.run_id])
-        work = list(steps.values())
+        todo = longest_first(self.cfg, todo)
+        work = [estimated_steps(self.cfg, s, self.cfg.dt_over_zeta) for s in todo]
         if jobs is None and executor is None:
             jobs = best_layout(work, cores, threads)[0]
         jobs = min(max(1, jobs or cores), max(1, len(todo)))

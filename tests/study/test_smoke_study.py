@@ -19,7 +19,7 @@ import pytest
 from indentdem.config import load_config
 from indentdem.measure import projected_area
 from indentdem.simulation import Simulation
-from indentdem.study import SUMMARY_COLUMNS, Study, estimated_steps, plan_runs
+from indentdem.study import SUMMARY_COLUMNS, Study, longest_first, plan_runs
 
 # Checkpoint often, so that interruptions land mid-stage with a checkpoint behind them.
 SETS = ("output.checkpoint_interval_s=0.3",)
@@ -172,9 +172,9 @@ def test_same_summary_for_jobs_1_and_jobs_2(study: Study, tmp_path):
                                                                           "timeseries.csv").read_bytes()
 
 
-def _start(out: Path, *extra: str) -> subprocess.Popen:
-    args = [*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in SETS), "--out", str(out), *extra]
-    return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+def _start(out: Path, *extra: str, sets: tuple[str, ...] = SETS, **popen) -> subprocess.Popen:
+    args = [*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in sets), "--out", str(out), *extra]
+    return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, **popen)
 
 
 def _wait_for(path: Path, timeout: float = 120.0) -> None:
@@ -248,12 +248,9 @@ def test_sigterm_stops_the_workers_of_a_study_started_with_sigint_ignored(tmp_pa
     no worker may go on to a run it was sent but had not begun."""
     out = tmp_path / "background"
     sets = (*SETS, "indent.zeta=0.002")  # each run now takes 10 s or more
-    args = [*CLI, "run", "--preset", "smoke", *(f"--set={s}" for s in sets), "--out", str(out), "--jobs", "2"]
-    p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    p = _start(out, "--jobs", "2", sets=sets, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     cfg = load_config("smoke", sets=sets)
-    specs = plan_runs(cfg)
-    first_two = sorted(specs, key=lambda s: -estimated_steps(cfg, s, cfg.dt_over_zeta))[:2]
+    first_two = longest_first(cfg, plan_runs(cfg))[:2]
     for s in first_two:
         _wait_for(out / "runs" / s.run_id / "progress.json")
     time.sleep(0.5)
