@@ -26,7 +26,12 @@ STALE_S = 120.0
 
 
 class ProgressFile:
-    """Writes one stage's or run's progress (rate-limited to once per ``every`` seconds)."""
+    """Writes one stage's or run's progress (rate-limited to once per ``every`` seconds).
+
+    The rate and the ETA are measured from the first update of the current ``stage``: the
+    bed's one file goes through settle, consolidate and relax, which differ in speed, and
+    only some of them report a ``fraction``.
+    """
 
     def __init__(self, path: str | Path, label: str, every: float = 1.0) -> None:
         self.path = Path(path)
@@ -36,12 +41,13 @@ class ProgressFile:
         self._t0 = time.monotonic()
         self._steps0: int | None = None
         self._f0: float | None = None
+        self._stage: str | None = None
 
     def update(self, *, stage: str, steps: int, t_s: float, fraction: float | None = None,
                h_over_r: float | None = None, force: bool = False, **extra) -> None:
         now = time.monotonic()
-        if self._steps0 is None:
-            self._steps0, self._t0, self._f0 = steps, now, fraction
+        if self._steps0 is None or stage != self._stage:
+            self._steps0, self._t0, self._f0, self._stage = steps, now, fraction, stage
         if not force and now - self._last < self.every:
             return
         self._last = now

@@ -65,6 +65,22 @@ def test_heartbeat_lines_name_stage_time_rate_and_eta(tmp_path):
     assert "h/r_i = 0.125" in lines[0] and "steps/s" in lines[0] and "50 %" in lines[0] and "ETA 0:00:00" in lines[0]
 
 
+def test_rate_and_eta_are_measured_over_the_current_stage_only(tmp_path):
+    # The bed's one progress file goes from settle (no fraction, fast) to consolidate
+    # (a fraction, slower): its rate and ETA must not start from the settle.
+    path = tmp_path / "bed" / "progress.json"
+    p = ProgressFile(path, "bed", every=0.0)
+    p.update(stage="settle", steps=0, t_s=0.0)
+    time.sleep(0.05)
+    p.update(stage="settle", steps=1_000_000, t_s=0.1)
+    p.update(stage="consolidate (loading)", steps=1_000_000, t_s=0.1, fraction=0.2)
+    time.sleep(0.1)
+    p.update(stage="consolidate (loading)", steps=1_000_100, t_s=0.1, fraction=0.6)
+    d = json.loads(path.read_text())
+    assert d["steps_per_s"] < 100 / 0.1  # 100 steps in the stage's 0.1 s or more, not the settle's million
+    assert d["eta_s"] is not None and d["eta_s"] < 1.0  # 0.4 of the stage in ≥ 0.1 s, 0.4 left
+
+
 def test_live_display_renders_on_a_terminal_like_stream(tmp_path):
     ProgressFile(tmp_path / "bed" / "progress.json", "bed").update(stage="settle", steps=5, t_s=1e-3, force=True)
     out = io.StringIO()
