@@ -66,7 +66,8 @@ class ProgressFile:
             pass
 
 
-def _fmt_eta(s: float | None) -> str:
+def hms(s: float | None) -> str:
+    """Seconds as h:mm:ss ("?" for None)."""
     if s is None:
         return "?"
     s = int(s)
@@ -80,7 +81,7 @@ def describe(p: dict) -> str:
     parts.append(f"{p.get('steps_per_s') or 0:,.0f} steps/s")
     if p.get("fraction") is not None:
         parts.append(f"{100 * p['fraction']:.0f} %")
-        parts.append(f"ETA {_fmt_eta(p.get('eta_s'))}")
+        parts.append(f"ETA {hms(p.get('eta_s'))}")
     return ", ".join(parts)
 
 

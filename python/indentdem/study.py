@@ -32,6 +32,7 @@ from indentdem import protocol
 from indentdem.config import StudyConfig, differences, load_resolved, parse_toml, validate
 from indentdem.errors import StudyError
 from indentdem.io import atomic
+from indentdem.progress import hms
 from indentdem.protocol import RunSpec
 
 SUMMARY_COLUMNS = (
@@ -185,9 +186,19 @@ class Study:
         toml = self.cfg.to_toml()
         args = [(toml, (s.run_id, s.gamma_star, s.zeta), str(self.bed_dir), str(self.run_dir(s)), threads)
                 for s in todo]
+        total = sum(estimated_steps(self.cfg, s, self.cfg.dt_over_zeta) for s in specs)
+        done = [sum(estimated_steps(self.cfg, s, self.cfg.dt_over_zeta) for s in specs if s not in todo),
+                len(specs) - len(todo)]
+
+        def finished(result: dict, spec: RunSpec) -> None:
+            done[0] += estimated_steps(self.cfg, spec, self.cfg.dt_over_zeta)
+            done[1] += 1
+            log(f"[{time.strftime('%H:%M:%S')}] {finished_line(result)} ({done[1]} of {len(specs)} runs finished, "
+                f"{100 * done[0] / total:.0f} % of the study's estimated steps)")
+
         if executor is None and jobs == 1:
-            for a in args:
-                _indent_task(*a)
+            for a, s in zip(args, todo):
+                finished(_indent_task(*a), s)
         else:
             own = executor is None
             spawn = multiprocessing.get_context("spawn")
@@ -196,9 +207,9 @@ class Study:
                 max_workers=jobs, mp_context=spawn, initializer=_worker_init, initargs=(stop,)
             )
             try:
-                futures = [ex.submit(_indent_task, *a) for a in args]
+                futures = {ex.submit(_indent_task, *a): s for a, s in zip(args, todo)}
                 for f in cf.as_completed(futures):
-                    f.result()
+                    finished(f.result(), futures[f])
             except BaseException:
                 if own:
                     stop.set()  # before the SIGINT, so that no worker starts another run
@@ -240,6 +251,14 @@ class Study:
             "versions": {"indentdem": version("indentdem"), "python": platform.python_version(),
                          "platform": platform.platform()},
         })
+
+
+def finished_line(run: dict) -> str:
+    """One line on a finished run (its run.json): the window's hardness, its length and speed."""
+    h = run["stats"]["H"]
+    rate = run.get("particle_steps_per_s")
+    return (f"{run['run_id']}: H = {h['mean_Pa']:.4g} ± {h['std_Pa']:.3g} Pa, {run['steps']:,} steps in "
+            f"{hms(run['wall_s'])}" + (f" ({rate / 1e6:.2f} M particle-steps/s)" if rate else ""))
 
 
 def _num(x):
