@@ -13,6 +13,7 @@ import json
 import sys
 import threading
 import time
+from collections import deque
 from pathlib import Path
 
 from indentdem.io import atomic
@@ -28,34 +29,45 @@ STALE_S = 120.0
 class ProgressFile:
     """Writes one stage's or run's progress (rate-limited to once per ``every`` seconds).
 
-    The rate and the ETA are measured from the first update of the current ``stage``: the
-    bed's one file goes through settle, consolidate and relax, which differ in speed, and
-    only some of them report a ``fraction``.
+    The rate (steps/s) and the ETA are those of the last ``window_s`` seconds of the current
+    ``stage``. Of the current stage: the bed's one file goes through settle, consolidate and
+    relax, which differ in speed, and only some report a ``fraction``. Of the last minutes:
+    a fraction need not grow evenly (the consolidation's, the piston stress over its
+    target, rose from 9 % to 95 % in the last 17 of the paper bed's 27.5 minutes), and the
+    machine's speed drifts.
     """
 
-    def __init__(self, path: str | Path, label: str, every: float = 1.0) -> None:
+    def __init__(self, path: str | Path, label: str, every: float = 1.0, window_s: float = 300.0) -> None:
         self.path = Path(path)
         self.label = label
         self.every = every
+        self.window_s = window_s
         self._last = 0.0
-        self._t0 = time.monotonic()
-        self._steps0: int | None = None
-        self._f0: float | None = None
         self._stage: str | None = None
+        self._history: deque[tuple[float, int, float | None]] = deque()  # (monotonic s, steps, fraction)
 
     def update(self, *, stage: str, steps: int, t_s: float, fraction: float | None = None,
                h_over_r: float | None = None, force: bool = False, **extra) -> None:
         now = time.monotonic()
-        if self._steps0 is None or stage != self._stage:
-            self._steps0, self._t0, self._f0, self._stage = steps, now, fraction, stage
+        h = self._history
+        if stage != self._stage:
+            self._stage = stage
+            h.clear()
+        if not h:
+            h.append((now, steps, fraction))
         if not force and now - self._last < self.every:
             return
         self._last = now
-        elapsed = now - self._t0
-        rate = (steps - self._steps0) / elapsed if elapsed > 0 else 0.0
+        if h[-1][0] != now:
+            h.append((now, steps, fraction))
+        while len(h) > 2 and h[1][0] <= now - self.window_s:
+            h.popleft()  # h[0] stays the last sample at least window_s old
+        t0, steps0, f0 = h[0]
+        elapsed = now - t0
+        rate = (steps - steps0) / elapsed if elapsed > 0 else 0.0
         eta = None
-        if fraction is not None and self._f0 is not None and 0 < fraction < 1 and elapsed > 0:
-            gained = fraction - self._f0
+        if fraction is not None and f0 is not None and 0 < fraction < 1 and elapsed > 0:
+            gained = fraction - f0
             if gained > 0:
                 eta = elapsed * (1.0 - fraction) / gained
         data = {"label": self.label, "stage": stage, "steps": steps, "t_s": t_s, "fraction": fraction,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import subprocess
 import sys
 import time
@@ -79,6 +80,23 @@ def test_rate_and_eta_are_measured_over_the_current_stage_only(tmp_path):
     d = json.loads(path.read_text())
     assert d["steps_per_s"] < 100 / 0.1  # 100 steps in the stage's 0.1 s or more, not the settle's million
     assert d["eta_s"] is not None and d["eta_s"] < 1.0  # 0.4 of the stage in ≥ 0.1 s, 0.4 left
+
+
+def test_eta_follows_the_last_minutes_of_an_uneven_stage(tmp_path, monkeypatch):
+    # A fraction that grows slowly for 1000 s, then ten times as fast: the ETA is that of the
+    # last window_s = 300 s (0.3 gained in 300 s, 0.4 left: 400 s), not of the whole stage
+    # (0.6 in 1500 s: 1000 s).
+    clock = [0.0]
+    monkeypatch.setattr("indentdem.progress.time.monotonic", lambda: clock[0])
+    path = tmp_path / "bed" / "progress.json"
+    p = ProgressFile(path, "bed", window_s=300.0)
+    for t in range(0, 1600, 100):
+        clock[0] = float(t)
+        f = 0.0001 * t if t <= 1000 else 0.1 + 0.001 * (t - 1000)
+        p.update(stage="consolidate (loading)", steps=10 * t, t_s=0.0, fraction=f)
+    d = json.loads(path.read_text())
+    assert math.isclose(d["fraction"], 0.6) and math.isclose(d["eta_s"], 0.4 / 0.001)
+    assert math.isclose(d["steps_per_s"], 10.0)
 
 
 def test_live_display_renders_on_a_terminal_like_stream(tmp_path):
