@@ -175,7 +175,8 @@ class Study:
         log(f"bed: {bed['particles']} particles, height {1e3 * bed['bed_height_m']:.2f} mm, packing "
             f"{bed['packing_fraction']:.3f}, base force / weight {bed['base_force_over_weight']:.5f}")
         todo = longest_first(self.cfg, todo)
-        work = [estimated_steps(self.cfg, s, self.cfg.dt_over_zeta) for s in todo]
+        est = {s.run_id: estimated_steps(self.cfg, s, self.cfg.dt_over_zeta) for s in specs}
+        work = [est[s.run_id] for s in todo]
         if jobs is None and executor is None:
             jobs = best_layout(work, cores, threads)[0]
         jobs = min(max(1, jobs or cores), max(1, len(todo)))
@@ -186,19 +187,17 @@ class Study:
         toml = self.cfg.to_toml()
         args = [(toml, (s.run_id, s.gamma_star, s.zeta), str(self.bed_dir), str(self.run_dir(s)), threads)
                 for s in todo]
-        total = sum(estimated_steps(self.cfg, s, self.cfg.dt_over_zeta) for s in specs)
-        done = [sum(estimated_steps(self.cfg, s, self.cfg.dt_over_zeta) for s in specs if s not in todo),
-                len(specs) - len(todo)]
+        done = {s.run_id for s in specs} - {s.run_id for s in todo}
 
-        def finished(result: dict, spec: RunSpec) -> None:
-            done[0] += estimated_steps(self.cfg, spec, self.cfg.dt_over_zeta)
-            done[1] += 1
-            log(f"[{time.strftime('%H:%M:%S')}] {finished_line(result)} ({done[1]} of {len(specs)} runs finished, "
-                f"{100 * done[0] / total:.0f} % of the study's estimated steps)")
+        def finished(run: dict) -> None:
+            done.add(run["run_id"])
+            share = sum(est[i] for i in done) / sum(est.values())
+            log(f"[{time.strftime('%H:%M:%S')}] {finished_line(run)} ({len(done)} of {len(specs)} runs finished, "
+                f"{100 * share:.0f} % of the study's estimated steps)")
 
         if executor is None and jobs == 1:
-            for a, s in zip(args, todo):
-                finished(_indent_task(*a), s)
+            for a in args:
+                finished(_indent_task(*a))
         else:
             own = executor is None
             spawn = multiprocessing.get_context("spawn")
@@ -207,9 +206,9 @@ class Study:
                 max_workers=jobs, mp_context=spawn, initializer=_worker_init, initargs=(stop,)
             )
             try:
-                futures = {ex.submit(_indent_task, *a): s for a, s in zip(args, todo)}
+                futures = [ex.submit(_indent_task, *a) for a in args]
                 for f in cf.as_completed(futures):
-                    finished(f.result(), futures[f])
+                    finished(f.result())
             except BaseException:
                 if own:
                     stop.set()  # before the SIGINT, so that no worker starts another run
