@@ -189,7 +189,7 @@ class Study:
                 for s in todo]
         done = {s.run_id for s in specs} - {s.run_id for s in todo}
 
-        def finished(run: dict) -> None:
+        def log_finished(run: dict) -> None:
             done.add(run["run_id"])
             share = sum(est[i] for i in done) / sum(est.values())
             log(f"[{time.strftime('%H:%M:%S')}] {finished_line(run)} ({len(done)} of {len(specs)} runs finished, "
@@ -197,7 +197,7 @@ class Study:
 
         if executor is None and jobs == 1:
             for a in args:
-                finished(_indent_task(*a))
+                log_finished(_indent_task(*a))
         else:
             own = executor is None
             spawn = multiprocessing.get_context("spawn")
@@ -208,7 +208,7 @@ class Study:
             try:
                 futures = [ex.submit(_indent_task, *a) for a in args]
                 for f in cf.as_completed(futures):
-                    finished(f.result())
+                    log_finished(f.result())
             except BaseException:
                 if own:
                     stop.set()  # before the SIGINT, so that no worker starts another run

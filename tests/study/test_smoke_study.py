@@ -167,11 +167,12 @@ def test_same_summary_for_jobs_1_and_jobs_2(study: Study, tmp_path):
     assert physics_columns(a) == physics_columns(b)
     # One line per run as it finishes, counting up to the whole study.
     done = [line for line in lines if "runs finished" in line]
-    n = len(plan_runs(study.cfg))
-    assert sorted(line.split("] ")[1].split(":")[0] for line in done) == sorted(s.run_id for s in plan_runs(study.cfg))
+    specs = plan_runs(study.cfg)
+    n = len(specs)
+    assert sorted(line.split("] ")[1].split(":")[0] for line in done) == sorted(s.run_id for s in specs)
     assert [f"({k} of {n} runs finished" in line for k, line in enumerate(done, 1)] == [True] * n
     assert done[-1].endswith("100 % of the study's estimated steps)")
-    r0 = json.loads((other.run_dir(plan_runs(study.cfg)[0]) / "run.json").read_text())
+    r0 = json.loads((other.run_dir(specs[0]) / "run.json").read_text())
     assert f"H = {r0['stats']['H']['mean_Pa']:.4g} ± " in next(x for x in done if r0["run_id"] in x)
     for spec in plan_runs(study.cfg):
         ra = json.loads((study.run_dir(spec) / "run.json").read_text())
