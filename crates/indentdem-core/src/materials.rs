@@ -136,6 +136,10 @@ impl WallMaterial {
     }
 }
 
+/// The most materials a [`MaterialTable`] holds (a neighbour pair stores the index of its
+/// parameters, one of n², in 16 bits).
+pub const MAX_MATERIALS: usize = 256;
+
 /// Resolved particle–particle parameters for every pair of materials.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MaterialTable {
@@ -150,6 +154,9 @@ impl MaterialTable {
     pub fn new(n: usize, entries: &[(u32, u32, Interaction)]) -> Result<Self> {
         if n == 0 {
             return Err(Error::invalid("materials", 0, "at least one material is needed"));
+        }
+        if n > MAX_MATERIALS {
+            return Err(Error::invalid("materials", n, format!("at most {MAX_MATERIALS} materials are supported")));
         }
         let mut slots: Vec<Option<Interaction>> = vec![None; n * n];
         for &(a, b, inter) in entries {
@@ -256,4 +263,21 @@ pub fn paper_interaction() -> Interaction {
 /// The paper's wall material (SPEC §1): elastic, 8 MN/m, e = 0.3, frictionless.
 pub fn paper_wall_material() -> WallMaterial {
     WallMaterial { stiffness: 8.0e6, restitution: 0.3, mu: 0.0, mu_r: 0.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A table of 256 materials builds; one of 257 is refused with a message naming the limit.
+    #[test]
+    fn at_most_max_materials() {
+        let entries = |n: u32| -> Vec<(u32, u32, Interaction)> {
+            (0..n).flat_map(|a| (a..n).map(move |b| (a, b, paper_interaction()))).collect()
+        };
+        let table = MaterialTable::new(MAX_MATERIALS, &entries(MAX_MATERIALS as u32)).expect("256 materials");
+        assert_eq!(table.pair_index(255, 255), u16::MAX as u32, "the last index fits a pair's 16 bits");
+        let err = MaterialTable::new(MAX_MATERIALS + 1, &entries(MAX_MATERIALS as u32 + 1)).unwrap_err();
+        assert!(err.to_string().contains("at most 256 materials"), "{err}");
+    }
 }

@@ -538,9 +538,11 @@ impl World {
             wall_moved |= w.enabled && w.travel.length_squared() > half_skin * half_skin;
         }
         self.counters.integrate_ns += lap.lap();
-        // 3. neighbour list.
+        // 3. neighbour list (after a build, no particle has moved since).
+        let mut max_d2 = max_d2;
         if self.needs_rebuild || wall_moved || max_d2 > half_skin * half_skin {
             self.rebuild_carrying();
+            max_d2 = 0.0;
             self.counters.neighbor_ns += lap.lap();
         }
         // 4. particle–wall contacts.
@@ -555,7 +557,7 @@ impl World {
         let ahead = more && !stops.iter().any(|c| !c.reads_particles() && self.stop_met(c));
         let rest = ahead && stops.iter().any(StopCondition::reads_particles);
         // 6. particle–particle contacts; their forces are kept when this step may end the run.
-        self.compute_pairs(!ahead || rest);
+        self.compute_pairs(!ahead || rest, max_d2);
         self.counters.pairs_ns += lap.lap();
         // 7. finish and second half kick, with the guard; ahead when the next step is sure.
         let done = self.finish(ahead, rest);
@@ -757,7 +759,11 @@ impl World {
                 // The pair's other constants (from R*, paper Eq 5, m* and the rolling lever)
                 // are recomputed by the pair pass from the particles.
                 let params = mats.pair_index(p.material[i], p.material[j as usize]);
-                row[m] = Pair { i: i as u32, j, active: hist.is_some(), params, hist: hist.unwrap_or_default() };
+                let params = u16::try_from(params).expect("MaterialTable holds at most 256 materials");
+                let s = j as usize;
+                let gap_bound = crate::neighbor::pairs::gap_bound(x[i].distance(x[s]), radius[i], radius[s]);
+                let hist_or_new = hist.unwrap_or_default();
+                row[m] = Pair { i: i as u32, j, gap_bound, params, active: hist.is_some(), hist: hist_or_new };
                 m += 1;
             });
             debug_assert_eq!(m, row.len());
@@ -825,8 +831,9 @@ impl World {
 
     // ----- forces -----------------------------------------------------------------------
 
-    /// Step 6; `record`: keep each contact's force in the list (for the probes).
-    fn compute_pairs(&mut self, record: bool) {
+    /// Step 6; `record`: keep each contact's force in the list (for the probes). `max_d2`:
+    /// the largest squared displacement of a particle since the list was built [m²].
+    fn compute_pairs(&mut self, record: bool, max_d2: f64) {
         let p = &mut self.particles;
         let inputs = PairInputs {
             x: &p.x,
@@ -839,7 +846,9 @@ impl World {
             dt: self.cfg.dt,
         };
         let prefetch = p.len() >= pair_kernel::PREFETCH_FROM;
-        pair_kernel::evaluate_pairs(&mut self.pairs, &inputs, &mut p.f, &mut p.torque, self.kernel, record, prefetch);
+        let reach = crate::neighbor::pairs::reach(max_d2);
+        let (pairs, kernel) = (&mut self.pairs, self.kernel);
+        pair_kernel::evaluate_pairs(pairs, &inputs, &mut p.f, &mut p.torque, kernel, record, prefetch, reach);
     }
 
     fn compute_walls(&mut self) {

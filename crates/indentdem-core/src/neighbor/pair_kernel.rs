@@ -2,11 +2,12 @@
 //! ([`crate::contact::batch`]), eight contacts per call.
 //!
 //! Each block of the list (see [`super::pairs`]) first picks its candidates (pairs with a
-//! record, and pairs without one whose spheres touch), packs them eight at a time into
-//! lanes, evaluates, writes back the histories, and adds each contact to its particles in
-//! pair order (or to the block's spills). A pair's result depends only on its own inputs,
-//! and the sums have a fixed order, so neither the packing nor the thread count changes
-//! a bit.
+//! record, and pairs without one whose spheres touch; those that cannot touch yet, by their
+//! gap at the list's build and the displacements since, are skipped without reading their
+//! particles: [`super::pairs::reach`]), packs them eight at a time into lanes, evaluates,
+//! writes back the histories, and adds each contact to its particles in pair order (or to
+//! the block's spills). A pair's result depends only on its own inputs, and the sums
+//! have a fixed order, so neither the packing nor the thread count changes a bit.
 //!
 //! The same code is compiled three times: for AVX-512, for AVX2, and portably (whatever
 //! the build target has); [`PairKernel::best`] picks the widest the CPU supports at run
@@ -118,6 +119,12 @@ pub const PREFETCH_AHEAD: usize = 16;
 ///
 /// `prefetch`: the pick also prefetches the particle data of the pair [`PREFETCH_AHEAD`]
 /// places ahead (worth it from [`PREFETCH_FROM`] particles on); this changes no bit.
+///
+/// `reach`: [`super::pairs::reach`] of the largest squared displacement of any particle
+/// since the list was built (+∞ when unknown). The pick skips, without reading their
+/// particles, the pairs without a record whose [`Pair::gap_bound`] exceeds it: they cannot
+/// touch, so the exact test would not take them either, and no bit changes.
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate_pairs(
     list: &mut PairList,
     inp: &PairInputs,
@@ -126,6 +133,7 @@ pub fn evaluate_pairs(
     kernel: PairKernel,
     record: bool,
     prefetch: bool,
+    reach: f64,
 ) {
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
     let (n, n_blocks, size) = (list.particle_count(), list.block_count(), list.block);
@@ -144,7 +152,7 @@ pub fn evaluate_pairs(
         let (f_b, f_rest) = std::mem::take(&mut f).split_at_mut(hi - lo);
         let (t_b, t_rest) = std::mem::take(&mut t).split_at_mut(hi - lo);
         (pairs, force, f, t) = (p_rest, force_rest, f_rest, t_rest);
-        blocks.push(Block { first: lo, pairs: p_b, force: force_b, record, f: f_b, t: t_b, spills });
+        blocks.push(Block { first: lo, pairs: p_b, force: force_b, record, reach, f: f_b, t: t_b, spills });
     }
     crate::parallel::map_blocks(
         blocks,
@@ -207,6 +215,8 @@ struct Block<'a> {
     force: &'a mut [Vec3],
     /// Whether to write `force`.
     record: bool,
+    /// What a pair's gap bound must exceed for the pick to skip it (see [`evaluate_pairs`]).
+    reach: f64,
     f: &'a mut [Vec3],
     t: &'a mut [Vec3],
     spills: &'a mut Spills,
@@ -245,7 +255,7 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
                 }
             }
             // SAFETY: HW is set only in the AVX-512 build; k0 + 8 <= len, n < 8.
-            n = unsafe { pick8_avx512(b.pairs, k0, x, inp.radius, &mut picked, n) };
+            n = unsafe { pick8_avx512(b.pairs, k0, x, inp.radius, b.reach, &mut picked, n) };
             if n >= W {
                 let first: &[usize; W] = picked[..W].try_into().expect("8 lanes");
                 batch::<HW>(b, inp, first, W);
@@ -265,6 +275,9 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
             }
         }
         let pr = &b.pairs[k];
+        if !pr.active && pr.gap_bound as f64 > b.reach {
+            continue; // cannot touch (see `pairs::reach`)
+        }
         let (i, j) = (pr.i as usize, pr.j as usize);
         let sum = inp.radius[i] + inp.radius[j];
         let d2 = x[i].distance_squared(x[j]);
@@ -288,8 +301,10 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
 /// The pick of pairs `k0..k0 + 8` by AVX-512: appends the picked pair indices, in order,
 /// to `picked[n..]` and returns the new count. The same operations as the scalar pick (the
 /// distance squared as ((dx·dx + dy·dy) + dz·dz), no fused multiply-add, and "not
-/// greater", so NaN picks), so the same pairs. Panics, as the scalar pick's indexing does,
-/// when a slot is out of `x` or `radius`.
+/// greater", so NaN picks), so the same pairs. When every pair of the eight either has a
+/// record or a gap bound above `reach` (see [`evaluate_pairs`]), the pick is the records
+/// and the particles are not read. Panics, as the scalar pick's indexing does, when a slot
+/// is out of `x` or `radius`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
@@ -298,6 +313,7 @@ unsafe fn pick8_avx512(
     k0: usize,
     x: &[Vec3],
     radius: &[f64],
+    reach: f64,
     picked: &mut [usize; 2 * W],
     n: usize,
 ) -> usize {
@@ -306,15 +322,27 @@ unsafe fn pick8_avx512(
     assert!(k0 + W <= pairs.len() && n < W);
     const S: i64 = size_of::<Pair>() as i64;
     let chunk = &pairs[k0..k0 + W];
+    let pair_offsets = _mm512_set_epi64(7 * S, 6 * S, 5 * S, 4 * S, 3 * S, 2 * S, S, 0);
+    let field = |offset: usize| (chunk.as_ptr() as *const u8).wrapping_add(offset) as *const i64;
     // i and j are adjacent (Pair is repr(C)): one 64-bit gather reads both, i in the low half.
-    let at = (chunk.as_ptr() as *const u8).wrapping_add(offset_of!(Pair, i)) as *const i64;
-    let ij = _mm512_i64gather_epi64::<1>(_mm512_set_epi64(7 * S, 6 * S, 5 * S, 4 * S, 3 * S, 2 * S, S, 0), at);
+    let ij = _mm512_i64gather_epi64::<1>(pair_offsets, field(offset_of!(Pair, i)));
     let i = _mm512_and_si512(ij, _mm512_set1_epi64(0xffff_ffff));
     let j = _mm512_srli_epi64::<32>(ij);
     // The gathers below read x[i], x[j], radius[i], radius[j]: every slot must be in both.
     let len = _mm512_set1_epi64(x.len().min(radius.len()) as i64);
     let outside = _mm512_cmpge_epu64_mask(i, len) | _mm512_cmpge_epu64_mask(j, len);
     assert!(outside == 0, "pairs {k0}..{}: a slot is out of the {} particles", k0 + W, x.len().min(radius.len()));
+    // gap_bound (low 32 bits), params and active (byte ACTIVE_BYTE) in one 64-bit gather.
+    let meta = _mm512_i64gather_epi64::<1>(pair_offsets, field(offset_of!(Pair, gap_bound)));
+    let active = _mm512_test_epi64_mask(meta, _mm512_set1_epi64(0xff << (8 * ACTIVE_BYTE)));
+    let gap = _mm512_cvtps_pd(_mm256_castsi256_ps(_mm512_cvtepi64_epi32(meta)));
+    let far = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(gap, _mm512_set1_pd(reach));
+    let ks = _mm512_add_epi64(_mm512_set1_epi64(k0 as i64), _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0));
+    if active | far == 0xff {
+        // No pair needs the distance: the pick is the records.
+        _mm512_storeu_si512(picked.as_mut_ptr().add(n) as *mut _, _mm512_maskz_compress_epi64(active, ks));
+        return n + active.count_ones() as usize;
+    }
     let (i3, j3) = (_mm512_add_epi64(_mm512_slli_epi64::<1>(i), i), _mm512_add_epi64(_mm512_slli_epi64::<1>(j), j));
     let xs = x.as_ptr() as *const f64;
     let d = |c: usize| {
@@ -325,14 +353,15 @@ unsafe fn pick8_avx512(
     let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
     let sum = _mm512_add_pd(_mm512_i64gather_pd::<8>(i, radius.as_ptr()), _mm512_i64gather_pd::<8>(j, radius.as_ptr()));
     let apart = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d2, _mm512_mul_pd(sum, sum));
-    let active = chunk.iter().enumerate().fold(0u8, |m, (l, p)| m | (u8::from(p.active) << l));
     let pick = !apart | active;
-    let ks = _mm512_add_epi64(_mm512_set1_epi64(k0 as i64), _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0));
     _mm512_storeu_si512(picked.as_mut_ptr().add(n) as *mut _, _mm512_maskz_compress_epi64(pick, ks));
     n + pick.count_ones() as usize
 }
 
 const _: () = assert!(std::mem::offset_of!(Pair, j) == std::mem::offset_of!(Pair, i) + 4);
+/// Byte of `active` in the 64-bit word that starts at `gap_bound` (read by the AVX-512 pick).
+const ACTIVE_BYTE: usize = std::mem::offset_of!(Pair, active) - std::mem::offset_of!(Pair, gap_bound);
+const _: () = assert!(ACTIVE_BYTE >= 4 && ACTIVE_BYTE < 8, "gap_bound and active in one 64-bit word");
 const _: () = assert!(std::mem::size_of::<usize>() == 8, "the AVX-512 pick stores indices as 64-bit lanes");
 
 /// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it
@@ -580,7 +609,7 @@ mod tests {
                 let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
                 // Twice: contacts are created in the first pass and carried in the second.
                 for _ in 0..2 {
-                    evaluate_pairs(&mut list, &inp, &mut f, &mut t, kernel, record, prefetch);
+                    evaluate_pairs(&mut list, &inp, &mut f, &mut t, kernel, record, prefetch, f64::INFINITY);
                 }
                 (list, f, t)
             };
@@ -606,6 +635,80 @@ mod tests {
         }
     }
 
+    /// The skip of far pairs (gap bounds from the positions of the build, a reach from the
+    /// largest displacement since) changes no bit, with every kernel: the same histories,
+    /// forces, sums and spills as a pass that tests every pair. The particles moved by up to
+    /// 7 µm, so that some pairs listed apart now touch (new contacts) and the reach does not
+    /// cover every pair; others are skipped.
+    #[test]
+    fn skipping_pairs_beyond_the_reach_changes_no_bit() {
+        let (mut columns, mut list0, law) = bed();
+        let laws = [law];
+        let built = columns.x.clone();
+        for pr in &mut list0.pairs {
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            pr.gap_bound =
+                super::super::pairs::gap_bound(built[i].distance(built[j]), columns.radius[i], columns.radius[j]);
+        }
+        let mut rng = seeded_rng(3);
+        let mut u = |s: f64| (2.0 * uniform(&mut rng) - 1.0) * s;
+        let mut max_d2: f64 = 0.0;
+        for x in &mut columns.x {
+            let d = Vec3::new(u(4e-6), u(4e-6), u(4e-6));
+            *x += d;
+            max_d2 = max_d2.max(d.length_squared());
+        }
+        let reach = super::super::pairs::reach(max_d2);
+        let (inp, x) = (columns.inputs(&laws), &columns.x);
+        let sum = |p: &Pair| columns.radius[p.i as usize] + columns.radius[p.j as usize];
+        let touching = |p: &Pair| x[p.i as usize].distance(x[p.j as usize]) <= sum(p);
+        let skipped = list0.pairs.iter().filter(|p| p.gap_bound as f64 > reach).count();
+        let new_contacts = list0.pairs.iter().filter(|p| p.gap_bound > 0.0 && touching(p)).count();
+        assert!(skipped > 100 && skipped + 100 < list0.pairs.len(), "{skipped} of {} skipped", list0.pairs.len());
+        assert!(new_contacts > 5, "{new_contacts} pairs apart at the build touch now");
+        assert!(list0.pairs.iter().all(|p| !(p.gap_bound as f64 > reach && touching(p))), "the bound holds");
+        for kernel in PairKernel::ALL.into_iter().filter(|k| k.available()) {
+            let run = |reach: f64| {
+                let mut list = list0.clone();
+                let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
+                for _ in 0..2 {
+                    evaluate_pairs(&mut list, &inp, &mut f, &mut t, kernel, true, false, reach);
+                }
+                (list, f, t)
+            };
+            let (all, skipping) = (run(f64::INFINITY), run(reach));
+            assert!(all.0.active_count() > 500, "{} contacts", all.0.active_count());
+            let bits = |v: &[Vec3]| v.iter().flat_map(|a| a.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+            assert_eq!(all.0.pairs, skipping.0.pairs, "{kernel:?}: histories");
+            assert_eq!(bits(&all.0.force), bits(&skipping.0.force), "{kernel:?}: pair forces");
+            assert_eq!((bits(&all.1), bits(&all.2)), (bits(&skipping.1), bits(&skipping.2)), "{kernel:?}: sums");
+            for (sa, sb) in all.0.spills.iter().zip(&skipping.0.spills) {
+                assert_eq!((&sa.list, &sa.start), (&sb.list, &sb.start), "{kernel:?}: spills");
+            }
+        }
+    }
+
+    /// The gap bound lies below the gap by about 10⁻⁶ of the radii, rounded down to `f32`;
+    /// the reach is twice the displacement, and +∞ (skip nothing) when unknown.
+    #[test]
+    fn gap_bound_and_reach() {
+        use super::super::pairs::{gap_bound, reach};
+        for (dist, r_i, r_j) in
+            [(2.1e-3, 1e-3, 1e-3), (1.0e-3, 0.5e-3, 0.5e-3), (0.9e-3, 0.5e-3, 0.45e-3), (3e-3, 1e-3, 0.7e-3)]
+        {
+            let gap = dist - r_i - r_j;
+            let b = gap_bound(dist, r_i, r_j) as f64;
+            let margin = gap - b;
+            assert!(margin >= 1e-6 * (r_i + r_j) && margin < 1.01e-6 * (r_i + r_j) + 1e-10, "{dist}: {margin}");
+        }
+        assert_eq!(gap_bound(f64::NAN, 1e-3, 1e-3), f32::NEG_INFINITY);
+        assert_eq!(Pair::default().gap_bound, f32::NEG_INFINITY, "an unknown gap is never skipped");
+        assert!((reach(1e-10) - 2e-5).abs() < 1e-10 && reach(1e-10) > 2e-5);
+        assert_eq!(reach(0.0), 0.0);
+        assert_eq!(reach(f64::NAN), f64::INFINITY);
+        assert_eq!(reach(f64::INFINITY), f64::INFINITY);
+    }
+
     /// A pair whose slot is not a particle stops the pass with a panic (every kernel),
     /// before any gather reads outside the arrays.
     #[test]
@@ -616,7 +719,7 @@ mod tests {
         let (inp, x) = (columns.inputs(&laws), &columns.x);
         list.pairs[3].j = x.len() as u32 + 5;
         let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
-        evaluate_pairs(&mut list, &inp, &mut f, &mut t, PairKernel::best(), true, false);
+        evaluate_pairs(&mut list, &inp, &mut f, &mut t, PairKernel::best(), true, false, f64::INFINITY);
     }
 
     /// The AVX-512 pick takes exactly the pairs the scalar rule takes, in order, at every
@@ -657,22 +760,49 @@ mod tests {
         assert!(fresh().filter(|p| d2(p).is_nan()).count() >= 3, "NaN distances");
         assert!(fresh().filter(|p| d2(p) > sum2(p)).count() >= 50, "pairs apart");
         assert!(fresh().filter(|p| d2(p) < sum2(p)).count() >= 10, "overlaps");
-        for k0 in 0..=pairs.len() - W {
-            for n0 in [0, 3, 7] {
-                let mut picked = [usize::MAX; 2 * W];
-                // SAFETY: the CPU has AVX-512 (checked above).
-                let n1 = unsafe { pick8_avx512(&pairs, k0, &x, &radius, &mut picked, n0) };
-                let want: Vec<usize> = (k0..k0 + W).filter(|&k| rule(&pairs[k])).collect();
-                assert_eq!(&picked[n0..n1], &want[..], "pairs {k0}..{}, {n0} picked before", k0 + W);
-                assert!(picked[..n0].iter().all(|&k| k == usize::MAX), "the earlier picks are kept");
-            }
+        // Spread out three times (so that many pairs are apart), with gap bounds of positions
+        // up to 0.2 away from the present ones and the reach of that displacement: the same
+        // picks as the rule, some chunks of eight without the distance, some with.
+        let xs: Vec<Vec3> = x.iter().map(|&p| 3.0 * p).collect();
+        let built: Vec<Vec3> =
+            xs.iter().enumerate().map(|(k, &p)| p + Vec3::new(0.1 * (k % 3) as f64, 0.0, 0.0)).collect();
+        let mut bounded = pairs.clone();
+        for p in &mut bounded {
+            let (i, j) = (p.i as usize, p.j as usize);
+            p.gap_bound = crate::neighbor::pairs::gap_bound(built[i].distance(built[j]), radius[i], radius[j]);
         }
+        let reach = crate::neighbor::pairs::reach(0.2 * 0.2);
+        let rule_s = |p: &Pair| {
+            let sum = radius[p.i as usize] + radius[p.j as usize];
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let pick = p.active | !(xs[p.i as usize].distance_squared(xs[p.j as usize]) > sum * sum);
+            pick
+        };
+        let decided = |k0: usize| bounded[k0..k0 + W].iter().all(|p| p.active || p.gap_bound as f64 > reach);
+        let fast = (0..=pairs.len() - W).filter(|&k0| decided(k0)).count();
+        assert!(fast > 10 && fast + 10 < pairs.len() - W, "{fast} chunks of eight need no distance");
+        let near_apart = bounded.iter().filter(|p| !p.active && p.gap_bound as f64 <= reach && !rule_s(p)).count();
+        assert!(near_apart >= 3, "{near_apart} pairs within the reach but apart");
+        let same_picks = |pairs: &[Pair], x: &[Vec3], reach: f64, rule: &dyn Fn(&Pair) -> bool| {
+            for k0 in 0..=pairs.len() - W {
+                for n0 in [0, 3, 7] {
+                    let mut picked = [usize::MAX; 2 * W];
+                    // SAFETY: the CPU has AVX-512 (checked above).
+                    let n1 = unsafe { pick8_avx512(pairs, k0, x, &radius, reach, &mut picked, n0) };
+                    let want: Vec<usize> = (k0..k0 + W).filter(|&k| rule(&pairs[k])).collect();
+                    assert_eq!(&picked[n0..n1], &want[..], "pairs {k0}..{}, {n0} picked before", k0 + W);
+                    assert!(picked[..n0].iter().all(|&k| k == usize::MAX), "the earlier picks are kept");
+                }
+            }
+        };
+        same_picks(&pairs, &x, f64::INFINITY, &rule);
+        same_picks(&bounded, &xs, reach, &rule_s);
         // A slot outside the particles stops it before a gather reads there.
         let mut bad = pairs.clone();
         bad[13].j = n as u32;
         let caught = std::panic::catch_unwind(|| {
             // SAFETY: as above.
-            unsafe { pick8_avx512(&bad, 8, &x, &radius, &mut [0; 2 * W], 0) }
+            unsafe { pick8_avx512(&bad, 8, &x, &radius, f64::INFINITY, &mut [0; 2 * W], 0) }
         });
         let message = caught.expect_err("a panic").downcast::<String>().expect("a message");
         assert!(message.contains("a slot is out of the 24 particles"), "{message}");

@@ -22,19 +22,73 @@ use rayon::prelude::*;
 
 /// One neighbour pair of the list (48 bytes; `repr(C)` because the AVX-512 pick of
 /// `pair_kernel.rs` reads `i` and `j` together as one 64-bit word).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub struct Pair {
     /// Slot of the first particle (i < j).
     pub i: u32,
     /// Slot of the second particle.
     pub j: u32,
+    /// A lower bound of the pair's gap |x_i − x_j| − (r_i + r_j) at the positions of the
+    /// last list build [m] ([`gap_bound`]), or −∞ when unknown. The pair pass skips a pair
+    /// without a record, without reading its particles, while this exceeds twice the
+    /// largest displacement since that build: such spheres cannot touch (see [`reach`]).
+    pub gap_bound: f32,
     /// Index of the pair's contact parameters in the material table.
-    pub params: u32,
+    pub params: u16,
     /// Whether a contact record exists (created on first touch, deleted on detachment).
     pub active: bool,
     /// Contact history (δ_max, tangential spring seen from i).
     pub hist: ContactHistory,
+}
+
+impl Default for Pair {
+    /// The pair (0, 0) without a record, parameters 0 and an unknown gap (never skipped).
+    fn default() -> Self {
+        Pair { i: 0, j: 0, gap_bound: f32::NEG_INFINITY, params: 0, active: false, hist: ContactHistory::default() }
+    }
+}
+
+const _: () = assert!(std::mem::size_of::<Pair>() == 48, "a pair and its history in 48 bytes");
+
+/// Relative margin of [`gap_bound`] and [`reach`]: far above the round-off of the
+/// distances they bound (about 1e-16 relative), far below any gap that matters.
+const GAP_MARGIN: f64 = 1e-6;
+
+/// [`Pair::gap_bound`] for spheres of radii `r_i`, `r_j` [m] whose centres are `dist` [m]
+/// apart: the gap less a margin of [`GAP_MARGIN`]·(r_i + r_j), rounded down to an `f32`.
+/// So the true gap exceeds it by more than that margin, whatever the rounding.
+pub fn gap_bound(dist: f64, r_i: f64, r_j: f64) -> f32 {
+    let sum = r_i + r_j;
+    let bound = dist - sum - GAP_MARGIN * sum;
+    let rounded = bound as f32;
+    if rounded as f64 > bound {
+        rounded.next_down()
+    } else if rounded.is_nan() {
+        f32::NEG_INFINITY
+    } else {
+        rounded
+    }
+}
+
+/// What a pair's [`Pair::gap_bound`] must exceed for the pair pass to skip the pair when
+/// no particle has moved more than sqrt(`max_d2`) [m] since the list was built: twice
+/// that distance (both spheres may have moved towards each other), with a margin for its
+/// round-off; +∞ (skip nothing) when it is not finite.
+///
+/// Why a skipped pair cannot touch: |x_i − x_j| ≥ |x_i⁰ − x_j⁰| − |x_i − x_i⁰| − |x_j − x_j⁰|
+/// (the triangle inequality, ⁰ at the build), so its gap is at least `gap_bound` plus the
+/// margin of [`gap_bound`] less this reach: more than 10⁻⁶·(r_i + r_j) > 0. Its squared
+/// distance then exceeds (r_i + r_j)² by far more than the round-off of either, so the
+/// law's creation test (d² ≤ (r_i + r_j)²) would not take it either: skipping it changes
+/// no bit.
+pub fn reach(max_d2: f64) -> f64 {
+    let reach = 2.0 * max_d2.sqrt() * (1.0 + GAP_MARGIN);
+    if reach.is_finite() {
+        reach
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// Particles per block of the force reduction for `n` particles (see the module
