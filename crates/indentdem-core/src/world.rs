@@ -763,7 +763,8 @@ impl World {
                 let s = j as usize;
                 let gap_bound = crate::neighbor::pairs::gap_bound(x[i].distance(x[s]), radius[i], radius[s]);
                 let hist_or_new = hist.unwrap_or_default();
-                row[m] = Pair { i: i as u32, j, gap_bound, params, active: hist.is_some(), hist: hist_or_new };
+                let active = hist.is_some();
+                row[m] = Pair { i: i as u32, j, gap_bound, params, active, pad: 0, hist: hist_or_new };
                 m += 1;
             });
             debug_assert_eq!(m, row.len());

@@ -362,6 +362,11 @@ const _: () = assert!(std::mem::offset_of!(Pair, j) == std::mem::offset_of!(Pair
 /// Byte of `active` in the 64-bit word that starts at `gap_bound` (read by the AVX-512 pick).
 const ACTIVE_BYTE: usize = std::mem::offset_of!(Pair, active) - std::mem::offset_of!(Pair, gap_bound);
 const _: () = assert!(ACTIVE_BYTE >= 4 && ACTIVE_BYTE < 8, "gap_bound and active in one 64-bit word");
+const _: () = assert!(
+    std::mem::offset_of!(Pair, pad) == std::mem::offset_of!(Pair, gap_bound) + 7
+        && std::mem::offset_of!(Pair, hist) == std::mem::offset_of!(Pair, gap_bound) + 8,
+    "that word is gap_bound, params, active and pad: no padding in it"
+);
 const _: () = assert!(std::mem::size_of::<usize>() == 8, "the AVX-512 pick stores indices as 64-bit lanes");
 
 /// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it

@@ -38,6 +38,9 @@ pub struct Pair {
     pub params: u16,
     /// Whether a contact record exists (created on first touch, deleted on detachment).
     pub active: bool,
+    /// Always 0: a named byte where there would be padding, so that every byte the AVX-512
+    /// pick reads (the 64-bit word from `gap_bound` to here) is initialised.
+    pub pad: u8,
     /// Contact history (δ_max, tangential spring seen from i).
     pub hist: ContactHistory,
 }
@@ -45,7 +48,8 @@ pub struct Pair {
 impl Default for Pair {
     /// The pair (0, 0) without a record, parameters 0 and an unknown gap (never skipped).
     fn default() -> Self {
-        Pair { i: 0, j: 0, gap_bound: f32::NEG_INFINITY, params: 0, active: false, hist: ContactHistory::default() }
+        let hist = ContactHistory::default();
+        Pair { i: 0, j: 0, gap_bound: f32::NEG_INFINITY, params: 0, active: false, pad: 0, hist }
     }
 }
 
