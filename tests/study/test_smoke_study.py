@@ -202,7 +202,9 @@ def _resume(out: Path) -> None:
 
 def test_study_interrupted_by_sigint_resumes_to_the_same_summary(study: Study, tmp_path):
     out = tmp_path / "sigint"
-    p = _start(out, "--jobs", "1")
+    # SIGINT handled as at a terminal, whatever this test runner inherited: started in the
+    # background by a script (`.ci/run &`), it has SIGINT ignored, and so would the study.
+    p = _start(out, "--jobs", "1", preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     _wait_for(out / "bed" / "progress.json")  # the bed's preparation has begun (it takes about 5 s)
     time.sleep(1.0)
     os.killpg(p.pid, signal.SIGINT)
