@@ -559,6 +559,45 @@ mod tests {
         }
     }
 
+    /// What two passes over a copy of `list0` leave: the list, the forces and the torques.
+    /// Twice: contacts are created in the first pass and carried in the second.
+    fn two_passes(
+        list0: &PairList,
+        inp: &PairInputs,
+        kernel: PairKernel,
+        record: bool,
+        prefetch: bool,
+        reach: f64,
+    ) -> (PairList, Vec<Vec3>, Vec<Vec3>) {
+        let n = inp.x.len();
+        let mut list = list0.clone();
+        let (mut f, mut t) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+        for _ in 0..2 {
+            evaluate_pairs(&mut list, inp, &mut f, &mut t, kernel, record, prefetch, reach);
+        }
+        (list, f, t)
+    }
+
+    /// The bits of every component.
+    fn bits(v: &[Vec3]) -> Vec<u64> {
+        v.iter().flat_map(|a| a.to_array().map(f64::to_bits)).collect()
+    }
+
+    /// Two results of [`two_passes`] with recorded forces are the same bits: histories,
+    /// pair forces, sums and spills.
+    fn assert_same_pass(
+        a: &(PairList, Vec<Vec3>, Vec<Vec3>),
+        b: &(PairList, Vec<Vec3>, Vec<Vec3>),
+        kernel: PairKernel,
+    ) {
+        assert_eq!(a.0.pairs, b.0.pairs, "{kernel:?}: histories");
+        assert_eq!(bits(&a.0.force), bits(&b.0.force), "{kernel:?}: pair forces");
+        assert_eq!((bits(&a.1), bits(&a.2)), (bits(&b.1), bits(&b.2)), "{kernel:?}: sums");
+        for (sa, sb) in a.0.spills.iter().zip(&b.0.spills) {
+            assert_eq!((&sa.list, &sa.start), (&sb.list, &sb.start), "{kernel:?}: spills");
+        }
+    }
+
     fn bed() -> (Columns, PairList, LawConsts) {
         let mut rng = seeded_rng(11);
         let mut u = |s: f64| (2.0 * uniform(&mut rng) - 1.0) * s;
@@ -606,29 +645,15 @@ mod tests {
     fn neither_the_prefetch_nor_unrecorded_forces_change_a_bit() {
         let (columns, list0, law) = bed();
         let laws = [law];
-        let (inp, x) = (columns.inputs(&laws), &columns.x);
+        let inp = columns.inputs(&laws);
         assert!(list0.block_count() > 1 && list0.pairs.len() > 1500, "{} pairs", list0.pairs.len());
         for kernel in PairKernel::ALL.into_iter().filter(|k| k.available()) {
-            let run = |prefetch: bool, record: bool| {
-                let mut list = list0.clone();
-                let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
-                // Twice: contacts are created in the first pass and carried in the second.
-                for _ in 0..2 {
-                    evaluate_pairs(&mut list, &inp, &mut f, &mut t, kernel, record, prefetch, f64::INFINITY);
-                }
-                (list, f, t)
-            };
+            let run = |prefetch: bool, record: bool| two_passes(&list0, &inp, kernel, record, prefetch, f64::INFINITY);
             let (a, b, unrecorded) = (run(false, true), run(true, true), run(false, false));
             let active = a.0.active_count();
             assert!(active > 500 && a.1.iter().any(|f| *f != Vec3::ZERO), "{active} contacts");
             assert!(a.0.spills.iter().any(|s| !s.list.is_empty()), "some contacts reach a later block");
-            let bits = |v: &[Vec3]| v.iter().flat_map(|a| a.to_array().map(f64::to_bits)).collect::<Vec<_>>();
-            assert_eq!(a.0.pairs, b.0.pairs, "{kernel:?}: histories");
-            assert_eq!(bits(&a.0.force), bits(&b.0.force), "{kernel:?}: pair forces");
-            assert_eq!((bits(&a.1), bits(&a.2)), (bits(&b.1), bits(&b.2)), "{kernel:?}: sums");
-            for (sa, sb) in a.0.spills.iter().zip(&b.0.spills) {
-                assert_eq!((&sa.list, &sa.start), (&sb.list, &sb.start), "{kernel:?}: spills");
-            }
+            assert_same_pass(&a, &b, kernel);
             // Without recording: the same histories and sums, no pair force written.
             let c = unrecorded;
             assert_eq!(a.0.pairs, c.0.pairs, "{kernel:?}: histories");
@@ -653,7 +678,7 @@ mod tests {
         for pr in &mut list0.pairs {
             let (i, j) = (pr.i as usize, pr.j as usize);
             pr.gap_bound =
-                super::super::pairs::gap_bound(built[i].distance(built[j]), columns.radius[i], columns.radius[j]);
+                crate::neighbor::pairs::gap_bound(built[i].distance(built[j]), columns.radius[i], columns.radius[j]);
         }
         let mut rng = seeded_rng(3);
         let mut u = |s: f64| (2.0 * uniform(&mut rng) - 1.0) * s;
@@ -663,7 +688,7 @@ mod tests {
             *x += d;
             max_d2 = max_d2.max(d.length_squared());
         }
-        let reach = super::super::pairs::reach(max_d2);
+        let reach = crate::neighbor::pairs::reach(max_d2);
         let (inp, x) = (columns.inputs(&laws), &columns.x);
         let sum = |p: &Pair| columns.radius[p.i as usize] + columns.radius[p.j as usize];
         let touching = |p: &Pair| x[p.i as usize].distance(x[p.j as usize]) <= sum(p);
@@ -673,23 +698,10 @@ mod tests {
         assert!(new_contacts > 5, "{new_contacts} pairs apart at the build touch now");
         assert!(list0.pairs.iter().all(|p| !(p.gap_bound as f64 > reach && touching(p))), "the bound holds");
         for kernel in PairKernel::ALL.into_iter().filter(|k| k.available()) {
-            let run = |reach: f64| {
-                let mut list = list0.clone();
-                let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
-                for _ in 0..2 {
-                    evaluate_pairs(&mut list, &inp, &mut f, &mut t, kernel, true, false, reach);
-                }
-                (list, f, t)
-            };
+            let run = |reach: f64| two_passes(&list0, &inp, kernel, true, false, reach);
             let (all, skipping) = (run(f64::INFINITY), run(reach));
             assert!(all.0.active_count() > 500, "{} contacts", all.0.active_count());
-            let bits = |v: &[Vec3]| v.iter().flat_map(|a| a.to_array().map(f64::to_bits)).collect::<Vec<_>>();
-            assert_eq!(all.0.pairs, skipping.0.pairs, "{kernel:?}: histories");
-            assert_eq!(bits(&all.0.force), bits(&skipping.0.force), "{kernel:?}: pair forces");
-            assert_eq!((bits(&all.1), bits(&all.2)), (bits(&skipping.1), bits(&skipping.2)), "{kernel:?}: sums");
-            for (sa, sb) in all.0.spills.iter().zip(&skipping.0.spills) {
-                assert_eq!((&sa.list, &sa.start), (&sb.list, &sb.start), "{kernel:?}: spills");
-            }
+            assert_same_pass(&all, &skipping, kernel);
         }
     }
 
@@ -697,7 +709,7 @@ mod tests {
     /// the reach is twice the displacement, and +∞ (skip nothing) when unknown.
     #[test]
     fn gap_bound_and_reach() {
-        use super::super::pairs::{gap_bound, reach};
+        use crate::neighbor::pairs::{gap_bound, reach};
         for (dist, r_i, r_j) in
             [(2.1e-3, 1e-3, 1e-3), (1.0e-3, 0.5e-3, 0.5e-3), (0.9e-3, 0.5e-3, 0.45e-3), (3e-3, 1e-3, 0.7e-3)]
         {
