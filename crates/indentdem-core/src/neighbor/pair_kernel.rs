@@ -138,7 +138,7 @@ pub fn evaluate_pairs(
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
     let (n, n_blocks, size) = (list.particle_count(), list.block_count(), list.block);
     assert!(f.len() == n && t.len() == n && list.force.len() == list.pairs.len());
-    // The batch gathers every input at the slots the pick checked against x and radius.
+    // The batch reads every input at the slots the pick checked against x and radius.
     assert!([inp.x, inp.v, inp.omega].iter().all(|a| a.len() == n), "one position, velocity, ω per particle");
     assert!([inp.radius, inp.mass, inp.inv_inertia].iter().all(|a| a.len() == n), "one r, m, 1/I per particle");
     let bounds = list.blocks();
@@ -168,8 +168,8 @@ pub fn evaluate_pairs(
                 (PairKernel::Avx2, false) => unsafe { block_avx2::<false>(&mut blk, inp) },
                 #[cfg(target_arch = "x86_64")]
                 (PairKernel::Avx2, true) => unsafe { block_avx2::<true>(&mut blk, inp) },
-                (_, false) => block::<false, false>(&mut blk, inp),
-                (_, true) => block::<false, true>(&mut blk, inp),
+                (_, false) => block::<false, false, false>(&mut blk, inp),
+                (_, true) => block::<false, false, true>(&mut blk, inp),
             }
             blk.spills.group(n_blocks, size);
         },
@@ -225,17 +225,19 @@ struct Block<'a> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
 unsafe fn block_avx512<const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
-    block::<true, PREFETCH>(b, inp)
+    block::<true, true, PREFETCH>(b, inp)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn block_avx2<const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
-    block::<false, PREFETCH>(b, inp)
+    block::<false, true, PREFETCH>(b, inp)
 }
 
+/// `HW`: the AVX-512 compilation (its pick); `VEX`: the AVX2 or AVX-512 compilation (how
+/// the batch reads its inputs, see [`each`]).
 #[inline(always)]
-fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
+fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
     b.f.fill(Vec3::ZERO);
     b.t.fill(Vec3::ZERO);
     b.spills.list.clear();
@@ -258,7 +260,7 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
             n = unsafe { pick8_avx512(b.pairs, k0, x, inp.radius, b.reach, &mut picked, n) };
             if n >= W {
                 let first: &[usize; W] = picked[..W].try_into().expect("8 lanes");
-                batch::<HW>(b, inp, first, W);
+                batch::<VEX>(b, inp, first, W);
                 picked.copy_within(W.., 0);
                 n -= W;
             }
@@ -286,7 +288,7 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
         let pick = pr.active | !(d2 > sum * sum);
         n += usize::from(pick);
         if n == W {
-            batch::<HW>(b, inp, &idx, W);
+            batch::<VEX>(b, inp, &idx, W);
             n = 0;
         }
     }
@@ -294,7 +296,7 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
         for l in n..W {
             idx[l] = idx[0]; // padding lanes repeat a real pair; they are not written back
         }
-        batch::<HW>(b, inp, &idx, n);
+        batch::<VEX>(b, inp, &idx, n);
     }
 }
 
@@ -305,6 +307,11 @@ fn block<const HW: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) 
 /// record or a gap bound above `reach` (see [`evaluate_pairs`]), the pick is the records
 /// and the particles are not read. Panics, as the scalar pick's indexing does, when a slot
 /// is out of `x` or `radius`.
+///
+/// Positions and radii are read by scalar loads ([`each`]) and the pairs' fields by one
+/// 64-bit load per pair, not by the AVX-512 gather instruction: on the Skylake-SP machine
+/// measured, the pair pass without any gather (here and in [`batch`]) took 0.75x the time
+/// (`benches/ab_steps.sh`, 10 rounds on the 29 000 bed), the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
@@ -320,20 +327,24 @@ unsafe fn pick8_avx512(
     use std::arch::x86_64::*;
     use std::mem::{offset_of, size_of};
     assert!(k0 + W <= pairs.len() && n < W);
-    const S: i64 = size_of::<Pair>() as i64;
+    const S: usize = size_of::<Pair>();
     let chunk = &pairs[k0..k0 + W];
-    let pair_offsets = _mm512_set_epi64(7 * S, 6 * S, 5 * S, 4 * S, 3 * S, 2 * S, S, 0);
-    let field = |offset: usize| (chunk.as_ptr() as *const u8).wrapping_add(offset) as *const i64;
-    // i and j are adjacent (Pair is repr(C)): one 64-bit gather reads both, i in the low half.
-    let ij = _mm512_i64gather_epi64::<1>(pair_offsets, field(offset_of!(Pair, i)));
+    // The eight pairs' 64-bit words at `offset` (Pair is repr(C)), each by its own load.
+    let word = |offset: usize| {
+        let at = (chunk.as_ptr() as *const u8).add(offset);
+        let w: [i64; W] = from_fn(|l| std::ptr::read_unaligned(at.add(l * S) as *const i64));
+        _mm512_loadu_si512(w.as_ptr() as *const _)
+    };
+    // i and j are adjacent: one word holds both, i in the low half.
+    let ij = word(offset_of!(Pair, i));
     let i = _mm512_and_si512(ij, _mm512_set1_epi64(0xffff_ffff));
     let j = _mm512_srli_epi64::<32>(ij);
-    // The gathers below read x[i], x[j], radius[i], radius[j]: every slot must be in both.
+    // The loads below read x[i], x[j], radius[i], radius[j]: every slot must be in both.
     let len = _mm512_set1_epi64(x.len().min(radius.len()) as i64);
     let outside = _mm512_cmpge_epu64_mask(i, len) | _mm512_cmpge_epu64_mask(j, len);
     assert!(outside == 0, "pairs {k0}..{}: a slot is out of the {} particles", k0 + W, x.len().min(radius.len()));
-    // gap_bound (low 32 bits), params and active (byte ACTIVE_BYTE) in one 64-bit gather.
-    let meta = _mm512_i64gather_epi64::<1>(pair_offsets, field(offset_of!(Pair, gap_bound)));
+    // gap_bound (low 32 bits), params and active (byte ACTIVE_BYTE) in one 64-bit word.
+    let meta = word(offset_of!(Pair, gap_bound));
     let active = _mm512_test_epi64_mask(meta, _mm512_set1_epi64(0xff << (8 * ACTIVE_BYTE)));
     let gap = _mm512_cvtps_pd(_mm256_castsi256_ps(_mm512_cvtepi64_epi32(meta)));
     let far = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(gap, _mm512_set1_pd(reach));
@@ -343,15 +354,17 @@ unsafe fn pick8_avx512(
         _mm512_storeu_si512(picked.as_mut_ptr().add(n) as *mut _, _mm512_maskz_compress_epi64(active, ks));
         return n + active.count_ones() as usize;
     }
-    let (i3, j3) = (_mm512_add_epi64(_mm512_slli_epi64::<1>(i), i), _mm512_add_epi64(_mm512_slli_epi64::<1>(j), j));
-    let xs = x.as_ptr() as *const f64;
-    let d = |c: usize| {
-        let p = xs.wrapping_add(c);
-        _mm512_sub_pd(_mm512_i64gather_pd::<8>(i3, p), _mm512_i64gather_pd::<8>(j3, p))
-    };
-    let (dx, dy, dz) = (d(0), d(1), d(2));
+    let (iv, jv): ([u64; W], [u64; W]) = (std::mem::transmute(i), std::mem::transmute(j));
+    // SAFETY (get_unchecked): every slot was checked above.
+    let (xi, xj) = (|l: usize| x.get_unchecked(iv[l] as usize), |l: usize| x.get_unchecked(jv[l] as usize));
+    let lanes = |v: [f64; W]| _mm512_loadu_pd(v.as_ptr());
+    let dx = _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).x)), lanes(each::<true>(|l| &xj(l).x)));
+    let dy = _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).y)), lanes(each::<true>(|l| &xj(l).y)));
+    let dz = _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).z)), lanes(each::<true>(|l| &xj(l).z)));
     let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-    let sum = _mm512_add_pd(_mm512_i64gather_pd::<8>(i, radius.as_ptr()), _mm512_i64gather_pd::<8>(j, radius.as_ptr()));
+    let ri = each::<true>(|l| radius.get_unchecked(iv[l] as usize));
+    let rj = each::<true>(|l| radius.get_unchecked(jv[l] as usize));
+    let sum = _mm512_add_pd(lanes(ri), lanes(rj));
     let apart = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d2, _mm512_mul_pd(sum, sum));
     let pick = !apart | active;
     _mm512_storeu_si512(picked.as_mut_ptr().add(n) as *mut _, _mm512_maskz_compress_epi64(pick, ks));
@@ -368,6 +381,39 @@ const _: () = assert!(
     "that word is gap_bound, params, active and pad: no padding in it"
 );
 const _: () = assert!(std::mem::size_of::<usize>() == 8, "the AVX-512 pick stores indices as 64-bit lanes");
+
+/// `*at(l)` for each lane. With `VEX` (code compiled for AVX2 or AVX-512) by plain
+/// scalar loads in `asm!`, two lanes per `vmovsd` + `vmovhpd`: the compiler cannot merge
+/// these into a gather instruction, as it otherwise does with eight loads that fill one
+/// vector, and the gathers were slower on the Skylake-SP machine measured (see
+/// [`pick8_avx512`]). The portable build has no gather instruction: plain reads.
+#[inline(always)]
+fn each<'a, const VEX: bool>(at: impl Fn(usize) -> &'a f64) -> [f64; W] {
+    #[cfg(target_arch = "x86_64")]
+    if VEX {
+        use std::arch::x86_64::__m128d;
+        let two = |l: usize| {
+            let v: __m128d;
+            // SAFETY: reads the 8 bytes behind each of two references and nothing else;
+            // VEX is set only in the AVX2 and AVX-512 compilations, which run only where
+            // the CPU has them (`PairKernel::available`).
+            unsafe {
+                std::arch::asm!(
+                    "vmovsd {v}, qword ptr [{p}]",
+                    "vmovhpd {v}, {v}, qword ptr [{q}]",
+                    p = in(reg) at(l),
+                    q = in(reg) at(l + 1),
+                    v = out(xmm_reg) v,
+                    options(pure, readonly, nostack, preserves_flags)
+                );
+            }
+            v
+        };
+        // SAFETY: four pairs of f64 are eight f64, in lane order.
+        return unsafe { std::mem::transmute::<[__m128d; 4], [f64; W]>([two(0), two(2), two(4), two(6)]) };
+    }
+    from_fn(|l| *at(l))
+}
 
 /// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it
 /// reads nothing and changes nothing).
@@ -394,7 +440,7 @@ fn prefetch_particle(inp: &PairInputs, j: usize) {
 
 /// Gather the pairs `idx` into lanes, evaluate, and write back the first `n` lanes.
 #[inline(always)]
-fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
+fn batch<const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
     let pr: [&Pair; W] = from_fn(|l| &b.pairs[idx[l]]);
     let (i, j): ([usize; W], [usize; W]) = (from_fn(|l| pr[l].i as usize), from_fn(|l| pr[l].j as usize));
     // One parameter set for the whole batch (one material) is the common case: broadcast.
@@ -407,23 +453,12 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
         let law: [&LawConsts; W] = from_fn(|l| &inp.laws[pr[l].params as usize]);
         LawLanes::of(|get| L(from_fn(|l| get(law[l]))))
     };
-    let of = |a: &[Vec3], s: &[usize; W]| {
-        #[cfg(target_arch = "x86_64")]
-        if HW {
-            // SAFETY: HW is set only in the AVX-512 build; every slot passed the pick's
-            // bounds check, and every input has one entry per particle (evaluate_pairs).
-            return unsafe { gather3_avx512(a, s) };
-        }
-        V3 { x: L(from_fn(|l| a[s[l]].x)), y: L(from_fn(|l| a[s[l]].y)), z: L(from_fn(|l| a[s[l]].z)) }
+    let of = |a: &[Vec3], s: &[usize; W]| V3 {
+        x: L(each::<VEX>(|l| &a[s[l]].x)),
+        y: L(each::<VEX>(|l| &a[s[l]].y)),
+        z: L(each::<VEX>(|l| &a[s[l]].z)),
     };
-    let of1 = |a: &[f64], s: &[usize; W]| {
-        #[cfg(target_arch = "x86_64")]
-        if HW {
-            // SAFETY: as above.
-            return unsafe { gather1_avx512(a, s) };
-        }
-        L(from_fn(|l| a[s[l]]))
-    };
+    let of1 = |a: &[f64], s: &[usize; W]| L(each::<VEX>(|l| &a[s[l]]));
     let (r_i, r_j) = (of1(inp.radius, &i), of1(inp.radius, &j));
     let (f_ce, c_n, c_t, lever) = pair_constants(
         law.f_ce_per_r,
@@ -486,42 +521,6 @@ fn batch<const HW: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: u
             b.spills.list.push(Spill { slot: pr.j, f: -f, t: t_j });
         }
     }
-}
-
-const _: () = assert!(W == 8, "the AVX-512 gather fills one 8-lane register");
-const _: () = assert!(std::mem::size_of::<Vec3>() == 24, "gather3_avx512 reads Vec3 as three packed f64");
-
-/// The three components of `a[s[l]]` for eight slots, by the AVX-512 gather instruction
-/// (the same loads as the portable gather, so the same values).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn gather3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
-    use std::arch::x86_64::*;
-    debug_assert!(s.iter().all(|&k| k < a.len()));
-    let base = a.as_ptr() as *const f64;
-    let idx: [i64; W] = from_fn(|l| 3 * s[l] as i64);
-    let off = _mm512_loadu_si512(idx.as_ptr() as *const _);
-    let one = _mm512_set1_epi64(1);
-    let gx = _mm512_i64gather_pd::<8>(off, base);
-    let off = _mm512_add_epi64(off, one);
-    let gy = _mm512_i64gather_pd::<8>(off, base);
-    let off = _mm512_add_epi64(off, one);
-    let gz = _mm512_i64gather_pd::<8>(off, base);
-    let lane = |v: __m512d| L(std::mem::transmute::<__m512d, [f64; W]>(v));
-    V3 { x: lane(gx), y: lane(gy), z: lane(gz) }
-}
-
-/// `a[s[l]]` for eight slots, by the AVX-512 gather instruction.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn gather1_avx512(a: &[f64], s: &[usize; W]) -> L {
-    use std::arch::x86_64::*;
-    debug_assert!(s.iter().all(|&k| k < a.len()));
-    let idx: [i64; W] = from_fn(|l| s[l] as i64);
-    let g = _mm512_i64gather_pd::<8>(_mm512_loadu_si512(idx.as_ptr() as *const _), a.as_ptr());
-    L(std::mem::transmute::<__m512d, [f64; W]>(g))
 }
 
 #[cfg(test)]
@@ -727,7 +726,7 @@ mod tests {
     }
 
     /// A pair whose slot is not a particle stops the pass with a panic (every kernel),
-    /// before any gather reads outside the arrays.
+    /// before any load reads outside the arrays.
     #[test]
     #[should_panic(expected = "out of")]
     fn a_slot_outside_the_particles_panics() {
@@ -814,7 +813,7 @@ mod tests {
         };
         same_picks(&pairs, &x, f64::INFINITY, &rule);
         same_picks(&bounded, &xs, reach, &rule_s);
-        // A slot outside the particles stops it before a gather reads there.
+        // A slot outside the particles stops it before a load reads there.
         let mut bad = pairs.clone();
         bad[13].j = n as u32;
         let caught = std::panic::catch_unwind(|| {
