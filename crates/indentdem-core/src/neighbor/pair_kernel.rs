@@ -354,7 +354,7 @@ unsafe fn pick8_avx512(
         _mm512_storeu_si512(picked.as_mut_ptr().add(n) as *mut _, _mm512_maskz_compress_epi64(active, ks));
         return n + active.count_ones() as usize;
     }
-    let (iv, jv): ([u64; W], [u64; W]) = (std::mem::transmute(i), std::mem::transmute(j));
+    let (iv, jv) = (std::mem::transmute::<__m512i, [u64; W]>(i), std::mem::transmute::<__m512i, [u64; W]>(j));
     // SAFETY (get_unchecked): every slot was checked above.
     let (xi, xj) = (|l: usize| x.get_unchecked(iv[l] as usize), |l: usize| x.get_unchecked(jv[l] as usize));
     let lanes = |v: [f64; W]| _mm512_loadu_pd(v.as_ptr());
