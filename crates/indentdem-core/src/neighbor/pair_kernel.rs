@@ -310,8 +310,9 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
 ///
 /// Positions and radii are read by scalar loads ([`each`]) and the pairs' fields by one
 /// 64-bit load per pair, not by the AVX-512 gather instruction: on the Skylake-SP machine
-/// measured, the pair pass without any gather (here and in [`batch`]) took 0.75x the time
-/// (`benches/ab_steps.sh`, 10 rounds on the 29 000 bed), the same bits.
+/// measured, the pair pass without these gathers and those of the batch's particle data
+/// ([`batch`]) took 0.75x the time (`benches/ab_steps.sh`, 10 rounds on the 29 000 bed),
+/// the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
