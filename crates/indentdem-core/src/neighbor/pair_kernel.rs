@@ -331,21 +331,21 @@ unsafe fn pick8_avx512(
     const S: usize = size_of::<Pair>();
     let chunk = &pairs[k0..k0 + W];
     // The eight pairs' 64-bit words at `offset` (Pair is repr(C)), each by its own load.
-    let word = |offset: usize| {
+    let words = |offset: usize| -> [u64; W] {
         let at = (chunk.as_ptr() as *const u8).add(offset);
-        let w: [i64; W] = from_fn(|l| std::ptr::read_unaligned(at.add(l * S) as *const i64));
-        _mm512_loadu_si512(w.as_ptr() as *const _)
+        from_fn(|l| std::ptr::read_unaligned(at.add(l * S) as *const u64))
     };
+    let vector = |w: [u64; W]| _mm512_loadu_si512(w.as_ptr() as *const _);
     // i and j are adjacent: one word holds both, i in the low half.
-    let ij = word(offset_of!(Pair, i));
-    let i = _mm512_and_si512(ij, _mm512_set1_epi64(0xffff_ffff));
-    let j = _mm512_srli_epi64::<32>(ij);
+    let ij = words(offset_of!(Pair, i));
+    let (iv, jv) = (ij.map(|w| w & 0xffff_ffff), ij.map(|w| w >> 32));
+    let (i, j) = (vector(iv), vector(jv));
     // The loads below read x[i], x[j], radius[i], radius[j]: every slot must be in both.
     let len = _mm512_set1_epi64(x.len().min(radius.len()) as i64);
     let outside = _mm512_cmpge_epu64_mask(i, len) | _mm512_cmpge_epu64_mask(j, len);
     assert!(outside == 0, "pairs {k0}..{}: a slot is out of the {} particles", k0 + W, x.len().min(radius.len()));
     // gap_bound (low 32 bits), params and active (byte ACTIVE_BYTE) in one 64-bit word.
-    let meta = word(offset_of!(Pair, gap_bound));
+    let meta = vector(words(offset_of!(Pair, gap_bound)));
     let active = _mm512_test_epi64_mask(meta, _mm512_set1_epi64(0xff << (8 * ACTIVE_BYTE)));
     let gap = _mm512_cvtps_pd(_mm256_castsi256_ps(_mm512_cvtepi64_epi32(meta)));
     let far = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(gap, _mm512_set1_pd(reach));
@@ -355,7 +355,6 @@ unsafe fn pick8_avx512(
         _mm512_storeu_si512(picked.as_mut_ptr().add(n) as *mut _, _mm512_maskz_compress_epi64(active, ks));
         return n + active.count_ones() as usize;
     }
-    let (iv, jv) = (std::mem::transmute::<__m512i, [u64; W]>(i), std::mem::transmute::<__m512i, [u64; W]>(j));
     // SAFETY (get_unchecked): every slot was checked above.
     let (xi, xj) = (|l: usize| x.get_unchecked(iv[l] as usize), |l: usize| x.get_unchecked(jv[l] as usize));
     let lanes = |v: [f64; W]| _mm512_loadu_pd(v.as_ptr());
