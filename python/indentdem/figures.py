@@ -52,11 +52,19 @@ def read_csv(path: Path) -> list[dict]:
 
 
 def save(fig, folder: Path, stem: str) -> list[Path]:
-    """Write ``stem.png`` (150 dpi) and ``stem.svg`` atomically; returns the paths."""
+    """Write ``stem.png`` (150 dpi) and ``stem.svg`` atomically, both cropped to the
+    figure's tight bounding box; returns the paths.
+
+    The box is computed once, from one layout pass without rendering, and given to both
+    files: ``bbox_inches="tight"`` would lay the figure out twice more for each file (half
+    of the report's time for the quick preset)."""
+    fig.set_dpi(DPI)
+    fig.draw_without_rendering()
+    box = fig.get_tightbbox(fig.canvas.get_renderer()).padded(plt.rcParams["savefig.pad_inches"])
     paths = []
     for ext in ("png", "svg"):
         buf = io.BytesIO()
-        fig.savefig(buf, format=ext, dpi=DPI, bbox_inches="tight")
+        fig.savefig(buf, format=ext, dpi=DPI, bbox_inches=box)
         path = folder / f"{stem}.{ext}"
         atomic.write_bytes(path, buf.getvalue())
         paths.append(path)
