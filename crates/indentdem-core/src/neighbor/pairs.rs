@@ -127,13 +127,17 @@ pub struct Spills {
 }
 
 impl Spills {
-    /// Group `list` by target block (`n_blocks` blocks of `block` slots); a stable
-    /// counting sort.
+    /// Group `list` by target block (`n_blocks` blocks of `block` slots, a power of two:
+    /// [`block_size`]); a stable counting sort.
     pub fn group(&mut self, n_blocks: usize, block: usize) {
+        assert!(block.is_power_of_two(), "blocks of {block} slots: not a power of two");
+        // The target block by a shift: the divisor is not known at compile time, and a
+        // division per spill costs tens of cycles.
+        let shift = block.trailing_zeros();
         self.start.clear();
         self.start.resize(n_blocks + 1, 0);
         for s in &self.list {
-            self.start[s.slot as usize / block + 1] += 1;
+            self.start[(s.slot >> shift) as usize + 1] += 1;
         }
         for c in 0..n_blocks {
             self.start[c + 1] += self.start[c];
@@ -143,7 +147,7 @@ impl Spills {
         self.list.resize(self.unsorted.len(), Spill::default());
         // start[c] serves as block c's cursor, ending at its end, which is start[c + 1]...
         for s in &self.unsorted {
-            let at = &mut self.start[s.slot as usize / block];
+            let at = &mut self.start[(s.slot >> shift) as usize];
             self.list[*at as usize] = *s;
             *at += 1;
         }
