@@ -39,5 +39,10 @@ pairs = [float(r[4]) / float(r[3]) for r in rows]
 gather = [float(r[6]) / float(r[5]) for r in rows]
 print(f"B/A step time: median {st.median(total):.3f} (min {min(total):.3f}, max {max(total):.3f}); "
       f"pair pass: median {st.median(pairs):.3f}; gather (step 7): median {st.median(gather):.3f}")
+# Step 7 interleaves with the pair pass every step, so it sees the same drift of its core:
+# where B changes the pair pass only, the pass over step 7 in each run cancels that drift.
+norm = [p / g for p, g in zip(pairs, gather)]
+print(f"B/A (pair pass / step 7), for changes of the pair pass only: median {st.median(norm):.3f} "
+      f"(min {min(norm):.3f}, max {max(norm):.3f})")
 '
 rm -rf "$OUT"
