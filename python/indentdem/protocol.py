@@ -161,11 +161,7 @@ def mean_base_force(sim: Simulation, steps: int = BASE_FORCE_STEPS) -> float:
         path = Path(tmp) / "copy.ckpt"
         sim.save_checkpoint(path)
         copy = Simulation.load(path, threads=sim.threads)
-    total = 0.0
-    for _ in range(steps):
-        copy.step(1)
-        total += -float(copy.wall(BASE).force[2])
-    return total / steps
+    return -float(copy.mean_wall_force(BASE, steps)[2])
 
 
 def bed_summary(sim: Simulation, cfg: StudyConfig) -> dict:

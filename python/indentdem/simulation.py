@@ -282,6 +282,14 @@ class Simulation:
             raise ConfigError(f"invalid n = {n}: the number of steps must be >= 0")
         self._w.run(int(n), int(chunk))
 
+    def mean_wall_force(self, wall: int, steps: int, *, chunk: int = 500) -> np.ndarray:
+        """Take ``steps`` steps and return the mean, over them, of the force the particles
+        exert on ``wall`` after each step [N] (as :meth:`wall` gives it), summed in the
+        engine in step order. The GIL is released; Ctrl-C is honoured every ``chunk`` steps."""
+        if not (isinstance(steps, int) and steps >= 1):
+            raise ConfigError(f"invalid steps = {steps!r}: the number of steps to average over must be an integer >= 1")
+        return np.array(self._w.run_adding_wall_force(int(steps), int(wall), int(chunk))) / steps
+
     def run_until(self, conditions, *, max_steps: int, chunk: int = 500) -> tuple[int, int | None]:
         """Step until one of ``conditions`` holds (tested in the engine before every step)
         or ``max_steps`` steps are taken. The GIL is released; Ctrl-C is honoured every

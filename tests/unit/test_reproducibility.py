@@ -176,3 +176,29 @@ def test_contact_ids_and_forces_follow_the_particles_not_the_storage_order():
         np.testing.assert_allclose(f[i], fi, rtol=1e-12)
         np.testing.assert_allclose(f[j], -fi, rtol=1e-12)
     assert f[0, 0] < 0 < f[2, 0] and f[1, 1] < 0 < f[3, 1], "each pair pushes itself apart"
+
+
+def test_mean_wall_force_is_the_mean_of_the_force_after_each_step(make_column_in_die):
+    """The engine's average of a wall's load (the bed summary's base force) is, bit for bit,
+    the mean of the force read after each single step, in step order; and it leaves the
+    same state as stepping, on 1 and 2 threads, whole or in chunks."""
+    steps = 150
+    ref = _agitated_column(make_column_in_die, 1)
+    forces = []
+    for _ in range(steps):
+        ref.step(1)
+        forces.append(ref.wall(2).force)  # the moving lid
+    total = np.zeros(3)
+    for f in forces:
+        total = total + f
+    expected = total / steps
+    assert np.all(expected != 0.0) and ref.wall(2).contacts > 0, "the lid is loaded"
+    for threads, chunk in ((1, 500), (2, 500), (2, 7)):
+        sim = _agitated_column(make_column_in_die, threads)
+        mean = sim.mean_wall_force(2, steps, chunk=chunk)
+        assert mean.tobytes() == expected.tobytes(), (threads, chunk, mean, expected)
+        assert sim.state_digest() == ref.state_digest() and sim.step_count == ref.step_count
+    with pytest.raises(indentdem.ConfigError, match="steps = 0"):
+        ref.mean_wall_force(2, 0)
+    with pytest.raises(Exception, match="wall"):
+        ref.mean_wall_force(9, 10)

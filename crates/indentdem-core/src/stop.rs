@@ -7,6 +7,7 @@
 //! checkpointed.
 
 use crate::error::{require_finite, require_positive, Error, Result};
+use crate::math::Vec3;
 use crate::walls::{PistonServo, ServoPhase, WallShape};
 use crate::world::{WallId, World};
 
@@ -129,6 +130,28 @@ impl World {
                 }
             }
             Ok(RunOutcome { steps, stopped_by: None })
+        };
+        let out = match pool {
+            Some(pool) => pool.install(go),
+            None => go(),
+        };
+        debug_assert!(self.ahead_is_idle(), "a run ended between the two halves of a step");
+        out
+    }
+
+    /// Take `steps` steps (as [`World::run`], with the same bits) and add to `sum`, in step
+    /// order, the force on `wall` after each [N]: `sum` / `steps` is its mean over them.
+    /// A caller that goes on in chunks passes the same `sum` again, so the order of the
+    /// additions is that of one call.
+    pub fn run_adding_wall_force(&mut self, steps: u64, wall: WallId, sum: &mut Vec3) -> Result<()> {
+        self.wall(wall)?;
+        let pool = self.pool.clone();
+        let mut go = || -> Result<()> {
+            for k in 0..steps {
+                self.step_then(k + 1 < steps, &[])?;
+                *sum += self.walls[wall].load.force;
+            }
+            Ok(())
         };
         let out = match pool {
             Some(pool) => pool.install(go),

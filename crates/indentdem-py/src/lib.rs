@@ -243,6 +243,23 @@ impl PyWorld {
         }
     }
 
+    /// Take `steps` steps (the GIL released, Ctrl-C checked every `chunk` steps) and return
+    /// the sum of the force on wall `wall` after each [N], added in step order.
+    #[pyo3(signature = (steps, wall, chunk=500))]
+    fn run_adding_wall_force(&mut self, py: Python<'_>, steps: u64, wall: usize, chunk: u64) -> PyResult<[f64; 3]> {
+        let mut sum = Vec3::ZERO;
+        let mut left = steps;
+        let chunk = chunk.max(1);
+        while left > 0 {
+            let n = left.min(chunk);
+            let (world, sum) = (&mut self.inner, &mut sum);
+            py.detach(|| world.run_adding_wall_force(n, wall, sum)).map_err(py_err)?;
+            left -= n;
+            py.check_signals()?;
+        }
+        Ok(sum.to_array())
+    }
+
     /// Drive a plane wall by the piston servo (speed [m/s], target force [N], window [steps]).
     fn set_wall_servo(&mut self, id: usize, speed: f64, target_force: f64, window: u32) -> PyResult<()> {
         let servo = PistonServo::new(speed, target_force, window).map_err(py_err)?;
