@@ -56,8 +56,9 @@ def save(fig, folder: Path, stem: str) -> list[Path]:
     figure's tight bounding box; returns the paths.
 
     The box is computed once, from one layout pass without rendering, and given to both
-    files: ``bbox_inches="tight"`` would lay the figure out twice more for each file (half
-    of the report's time for the quick preset)."""
+    files: ``bbox_inches="tight"`` would lay the figure out twice more for each file. The
+    quick preset's figures took 4.7–5.3 s that way, 3.5–3.7 s this way, the PNGs byte for
+    byte the same."""
     fig.set_dpi(DPI)
     fig.draw_without_rendering()
     box = fig.get_tightbbox(fig.canvas.get_renderer()).padded(plt.rcParams["savefig.pad_inches"])
