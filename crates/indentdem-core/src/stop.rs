@@ -116,27 +116,20 @@ impl World {
         for c in stops {
             self.validate_stop(c)?;
         }
-        let pool = self.pool.clone();
-        let mut go = || -> Result<RunOutcome> {
-            if let Some(k) = stops.iter().position(|c| self.stop_met(c)) {
+        self.on_own_pool(|w| {
+            if let Some(k) = stops.iter().position(|c| w.stop_met(c)) {
                 return Ok(RunOutcome { steps: 0, stopped_by: Some(k) });
             }
             let mut steps = 0;
             while steps < max_steps {
-                let met = self.step_then(steps + 1 < max_steps, stops)?;
+                let met = w.step_then(steps + 1 < max_steps, stops)?;
                 steps += 1;
                 if met.is_some() {
                     return Ok(RunOutcome { steps, stopped_by: met });
                 }
             }
             Ok(RunOutcome { steps, stopped_by: None })
-        };
-        let out = match pool {
-            Some(pool) => pool.install(go),
-            None => go(),
-        };
-        debug_assert!(self.ahead_is_idle(), "a run ended between the two halves of a step");
-        out
+        })
     }
 
     /// Take `steps` steps (as [`World::run`], with the same bits) and add to `sum`, in step
@@ -145,17 +138,21 @@ impl World {
     /// additions is that of one call.
     pub fn run_adding_wall_force(&mut self, steps: u64, wall: WallId, sum: &mut Vec3) -> Result<()> {
         self.wall(wall)?;
-        let pool = self.pool.clone();
-        let mut go = || -> Result<()> {
+        self.on_own_pool(|w| {
             for k in 0..steps {
-                self.step_then(k + 1 < steps, &[])?;
-                *sum += self.walls[wall].load.force;
+                w.step_then(k + 1 < steps, &[])?;
+                *sum += w.walls[wall].load.force;
             }
             Ok(())
-        };
-        let out = match pool {
-            Some(pool) => pool.install(go),
-            None => go(),
+        })
+    }
+
+    /// `go` on the world's own thread pool (the global one when it has none); every run of
+    /// steps goes through here, and ends at the end of a whole step.
+    fn on_own_pool<R: Send>(&mut self, go: impl FnOnce(&mut World) -> R + Send) -> R {
+        let out = match self.pool.clone() {
+            Some(pool) => pool.install(|| go(self)),
+            None => go(self),
         };
         debug_assert!(self.ahead_is_idle(), "a run ended between the two halves of a step");
         out
