@@ -204,16 +204,7 @@ impl PyWorld {
     /// Take `steps` steps with the GIL released, checking for Ctrl-C every `chunk` steps.
     #[pyo3(signature = (steps, chunk=500))]
     fn run(&mut self, py: Python<'_>, steps: u64, chunk: u64) -> PyResult<()> {
-        let mut left = steps;
-        let chunk = chunk.max(1);
-        while left > 0 {
-            let n = left.min(chunk);
-            let world = &mut self.inner;
-            py.detach(|| world.run(n)).map_err(py_err)?;
-            left -= n;
-            py.check_signals()?;
-        }
-        Ok(())
+        in_chunks(py, &mut self.inner, steps, chunk, |world, n| world.run(n))
     }
 
     /// Step until a condition holds or `max_steps` are taken, the GIL released, checking for
@@ -248,15 +239,7 @@ impl PyWorld {
     #[pyo3(signature = (steps, wall, chunk=500))]
     fn run_adding_wall_force(&mut self, py: Python<'_>, steps: u64, wall: usize, chunk: u64) -> PyResult<[f64; 3]> {
         let mut sum = Vec3::ZERO;
-        let mut left = steps;
-        let chunk = chunk.max(1);
-        while left > 0 {
-            let n = left.min(chunk);
-            let (world, sum) = (&mut self.inner, &mut sum);
-            py.detach(|| world.run_adding_wall_force(n, wall, sum)).map_err(py_err)?;
-            left -= n;
-            py.check_signals()?;
-        }
+        in_chunks(py, &mut self.inner, steps, chunk, |world, n| world.run_adding_wall_force(n, wall, &mut sum))?;
         Ok(sum.to_array())
     }
 
@@ -479,6 +462,26 @@ fn stop_condition(c: &Bound<'_, PyAny>) -> PyResult<StopCondition> {
             )))
         }
     })
+}
+
+/// `steps` steps of `world` by `run(world, n)` in chunks of at most `chunk`, the GIL
+/// released during each and Ctrl-C checked between them.
+fn in_chunks(
+    py: Python<'_>,
+    world: &mut World,
+    steps: u64,
+    chunk: u64,
+    mut run: impl FnMut(&mut World, u64) -> Result<(), Error> + Send,
+) -> PyResult<()> {
+    let mut left = steps;
+    let chunk = chunk.max(1);
+    while left > 0 {
+        let n = left.min(chunk);
+        py.detach(|| run(world, n)).map_err(py_err)?;
+        left -= n;
+        py.check_signals()?;
+    }
+    Ok(())
 }
 
 /// Normal force along a prescribed overlap path (see `indentdem.contact.PashaNormal.trace`).
