@@ -29,7 +29,7 @@ from indentdem.materials import PAPER_DENSITY, PAPER_INTERACTION, PAPER_SIZE_DIS
 from indentdem.simulation import Simulation
 
 #: Bump when the bed recipe changes, so stale cached beds are not reused.
-BED_RECIPE = 1
+BED_RECIPE = 2  # 2: columns placed at random (was a jittered lattice)
 PAPER_PARTICLES = 29_000
 PAPER_DIE_DIAMETER = 0.045  # m
 

@@ -532,7 +532,8 @@ fn pasha_lines<'py>(
     Ok(d)
 }
 
-/// Seeded column of non-overlapping particles in a die: (positions, radii, top, packing fraction).
+/// Seeded column of non-overlapping particles placed at random in a die (see
+/// `generate::column_in_cylinder`): (positions [m], radii [m], top [m], packing fraction).
 #[pyfunction]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn generate_column<'py>(
