@@ -260,7 +260,7 @@ class StudyConfig(_Model):
         sd = self.particles.size_distribution.to_distribution()
         volume = self.particles.count * float(np.dot(sd.fractions, np.asarray(sd.diameters) ** 3)) * math.pi / 6
         phi = self.generate.packing_fraction
-        column = volume / (math.pi * (die / 2 - dmax / 2) ** 2 * phi)
+        column = volume / (math.pi * (die / 2) ** 2 * phi)  # the generated column's height (generate.rs)
         if column > self.die.height_m:
             raise ValueError(
                 f"particles.count = {self.particles.count}: at packing fraction {phi:g} the column would be "
