@@ -140,7 +140,11 @@ class DieConfig(_Model):
 class GenerateConfig(_Model):
     """Stage 1: the loose column the particles start in."""
 
-    packing_fraction: float = Field(gt=0, le=0.3, description="packing fraction of the generated column, <= 0.3")
+    packing_fraction: float = Field(
+        gt=0, le=0.3,
+        description="packing fraction of the generated column, <= 0.3; it sets the column's height, and so how far "
+        "the particles fall, which changes the prepared bed's hardness",
+    )
 
 
 class SettleConfig(_Model):

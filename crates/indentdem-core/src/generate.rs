@@ -4,8 +4,7 @@
 //! (random sequential addition, largest particles first so that the paper's sizes reach
 //! 0.3 in a few tens of tries per particle). A random start has no lattice for the bed to
 //! remember: the quick preset's column stacked on a simple-cubic lattice settled to a
-//! looser bed (packing 0.44 against 0.48–0.50 at random) and took about twice as many steps
-//! to prepare.
+//! looser bed (packing 0.44 against 0.47–0.50 at random) that took longer to come to rest.
 
 use crate::error::{require_positive, Error, Result};
 use crate::math::Vec3;
@@ -85,11 +84,6 @@ impl SizeDistribution {
     pub fn d_max(&self) -> f64 {
         self.diameters.iter().cloned().fold(0.0, f64::max)
     }
-
-    /// Number-mean of d³ [m³].
-    pub fn mean_d3(&self) -> f64 {
-        self.diameters.iter().zip(&self.fractions).map(|(d, f)| f * d * d * d).sum()
-    }
 }
 
 /// A generated column: centres [m], radii [m], and the height of its top [m].
@@ -101,8 +95,8 @@ pub struct Column {
     pub radii: Vec<f64>,
     /// Highest particle top, z + r [m].
     pub top: f64,
-    /// Packing fraction of the column: particle volume over the die's volume up to the
-    /// height the centres were placed in.
+    /// Packing fraction of the column: particle volume over the volume of the cylinder the
+    /// particles were placed in (the die up to V/(packing·π·R²)).
     pub packing_fraction: f64,
 }
 
