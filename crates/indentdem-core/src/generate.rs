@@ -171,10 +171,10 @@ pub fn column_in_cylinder(
         grid.insert(p, i);
         positions[i] = p;
     }
-    let top = positions.iter().zip(&radii).map(|(p, r)| base_z + p.z + r).fold(base_z, f64::max);
     for p in &mut positions {
         *p = Vec3::new(center.x + p.x, center.y + p.y, base_z + p.z);
     }
+    let top = positions.iter().zip(&radii).map(|(p, r)| p.z + r).fold(base_z, f64::max);
     let packing_fraction = if n > 0 { volume / (area * height) } else { 0.0 };
     Ok(Column { positions, radii, top, packing_fraction })
 }
@@ -200,9 +200,12 @@ impl CellGrid {
         [c(p.x + self.half, 0), c(p.y + self.half, 1), c(p.z, 2)]
     }
 
+    fn index(&self, [x, y, z]: [usize; 3]) -> usize {
+        (z * self.dims[1] + y) * self.dims[0] + x
+    }
+
     fn insert(&mut self, p: Vec3, i: usize) {
-        let [x, y, z] = self.coords(p);
-        let k = (z * self.dims[1] + y) * self.dims[0] + x;
+        let k = self.index(self.coords(p));
         self.cells[k].push(i);
     }
 
@@ -213,7 +216,7 @@ impl CellGrid {
         for z in range(2) {
             for y in range(1) {
                 for x in range(0) {
-                    for &j in &self.cells[(z * self.dims[1] + y) * self.dims[0] + x] {
+                    for &j in &self.cells[self.index([x, y, z])] {
                         let reach = r + radii[j];
                         if (positions[j] - p).length_squared() < reach * reach {
                             return false;
