@@ -10,13 +10,20 @@
 //! maxima over the particles are taken in slot order either way.
 //!
 //! The same code is compiled for AVX-512, for AVX2 and portably, chosen by the world's
-//! [`PairKernel`], as for the pair pass.
+//! [`PairKernel`], as for the pair pass. The AVX-512 compilation does its eight with
+//! [`avx512::lanes`] instead, on the vector arrays as they lie in memory (no transposes
+//! into lanes); the same bits. Side by side on the 29 000 bed (`benches/ab_steps.sh`,
+//! 8 rounds) that made step 7 0.655x as long; a free-falling column (3 000 particles,
+//! few contacts, where step 7 had been 57 % of the step) 0.33x.
 
 use crate::contact::lanes::{L, M, V3, W};
 use crate::integrate::{self, Found};
 use crate::math::Vec3;
 use crate::neighbor::PairKernel;
 use std::array::from_fn;
+
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 
 /// The settings step 7 reads (SI units).
 #[derive(Clone, Copy)]
@@ -111,26 +118,27 @@ pub(crate) fn finish_block(kernel: PairKernel, b: &mut Block, p: &ParticleData, 
         PairKernel::Avx512 => unsafe { block_avx512(b, p, c) },
         #[cfg(target_arch = "x86_64")]
         PairKernel::Avx2 => unsafe { block_avx2(b, p, c) },
-        _ => block::<true>(b, p, c),
+        _ => block::<true, false>(b, p, c),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
 unsafe fn block_avx512(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> Finished {
-    block::<true>(b, p, c)
+    block::<true, true>(b, p, c)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn block_avx2(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> Finished {
-    block::<true>(b, p, c)
+    block::<true, false>(b, p, c)
 }
 
 /// `LANES`: eight at a time where the guard allows (false only in the tests, which
-/// compare the two).
+/// compare the two). `HW`: the AVX-512 compilation, whose eight go through
+/// [`avx512::lanes`].
 #[inline(always)]
-fn block<const LANES: bool>(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> Finished {
+fn block<const LANES: bool, const HW: bool>(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> Finished {
     let n = b.f.len();
     assert!(b.t.len() == n && b.v.len() == n && b.w.len() == n);
     assert!(b.first + n <= p.x.len().min(p.x_ref.len()).min(p.radius.len()));
@@ -141,7 +149,14 @@ fn block<const LANES: bool>(b: &mut Block, p: &ParticleData, c: &FinishConsts) -
     let mut out = Finished::default();
     let mut local = 0;
     while LANES && local + W <= n {
-        if !lanes(b, p, c, local, &mut out) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: HW is set only in the AVX-512 compilation, which runs only where the CPU
+        // has it (`PairKernel::available`).
+        let done =
+            if HW { unsafe { avx512::lanes(b, p, c, local, &mut out) } } else { lanes(b, p, c, local, &mut out) };
+        #[cfg(not(target_arch = "x86_64"))]
+        let done = lanes(b, p, c, local, &mut out);
+        if !done {
             for l in local..local + W {
                 one(b, p, c, l, &mut out);
             }
@@ -331,23 +346,30 @@ mod tests {
             inv_inertia: &inv_inertia,
             radius: &radius,
         };
-        let run = |lanes: bool| {
+        let bits = |s: &[Vec<Vec3>; 5]| -> Vec<u64> {
+            s.iter().flatten().flat_map(|v| v.to_array()).map(f64::to_bits).collect()
+        };
+        let findings = |o: &Finished| [o.max_d2, o.kinetic_energy, o.max_speed].map(f64::to_bits);
+        // The scalar path alone, then the lanes of every compilation this CPU runs.
+        let run = |kernel: Option<PairKernel>| {
             let (mut v, mut w) = (v.clone(), w.clone());
             let (mut nx, mut nv, mut nw) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
             let next = ahead.then(|| NextBlock { x: &mut nx, v: &mut nv, w: &mut nw });
             let mut b = Block { first: 0, f: &f, t: &t, v: &mut v, w: &mut w, next };
-            let out = if lanes { block::<true>(&mut b, &p, &c) } else { block::<false>(&mut b, &p, &c) };
+            let out = match kernel {
+                Some(k) => finish_block(k, &mut b, &p, &c),
+                None => block::<false, false>(&mut b, &p, &c),
+            };
             (out, [v, w, nx, nv, nw])
         };
-        let ((a, sa), (b, sb)) = (run(true), run(false));
-        let bits = |s: &[Vec<Vec3>; 5]| -> Vec<u64> {
-            s.iter().flatten().flat_map(|v| v.to_array()).map(f64::to_bits).collect()
-        };
-        assert_eq!(bits(&sa), bits(&sb), "state, ahead {ahead}, rest {rest}, bad {bad:?}");
-        assert_eq!((a.kick, a.drift), (b.kick, b.drift));
-        let f = |o: &Finished| [o.max_d2, o.kinetic_energy, o.max_speed].map(f64::to_bits);
-        assert_eq!(f(&a), f(&b), "findings, ahead {ahead}, rest {rest}, bad {bad:?}");
-        a
+        let (b, sb) = run(None);
+        for k in PairKernel::ALL.into_iter().filter(|k| k.available()) {
+            let (a, sa) = run(Some(k));
+            assert_eq!(bits(&sa), bits(&sb), "{k:?}: state, ahead {ahead}, rest {rest}, bad {bad:?}");
+            assert_eq!((a.kick, a.drift), (b.kick, b.drift), "{k:?}");
+            assert_eq!(findings(&a), findings(&b), "{k:?}: findings, ahead {ahead}, rest {rest}, bad {bad:?}");
+        }
+        b
     }
 
     #[test]
