@@ -10,11 +10,13 @@
 //! maxima over the particles are taken in slot order either way.
 //!
 //! The same code is compiled for AVX-512, for AVX2 and portably, chosen by the world's
-//! [`PairKernel`], as for the pair pass. The AVX-512 compilation does its eight with
-//! [`avx512::lanes`] instead, on the vector arrays as they lie in memory (no transposes
-//! into lanes); the same bits. Side by side on the 29 000 bed (`benches/ab_steps.sh`,
-//! 8 rounds) that made step 7 0.655x as long; a free-falling column (3 000 particles,
-//! few contacts, where step 7 had been 57 % of the step) 0.33x.
+//! [`PairKernel`], as for the pair pass. The AVX-512 and AVX2 compilations do their
+//! eight with [`avx512::lanes`] and [`avx2::lanes`] instead, on the vector arrays as they
+//! lie in memory (no transposes into lanes); the same bits. Side by side on the 29 000
+//! bed (`benches/ab_steps.sh`, 8 rounds each) that made step 7 0.655x as long with
+//! AVX-512 and 0.684x with AVX2. In the first 20 000 steps of the quick preset's settle
+//! (3 000 particles falling, few contacts) step 7 took 0.75 s against 2.23 s (one run
+//! each, AVX-512), when it had been 57 % of the step.
 
 use crate::contact::lanes::{L, M, V3, W};
 use crate::integrate::{self, Found};
@@ -22,6 +24,8 @@ use crate::math::Vec3;
 use crate::neighbor::PairKernel;
 use std::array::from_fn;
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 
@@ -118,27 +122,33 @@ pub(crate) fn finish_block(kernel: PairKernel, b: &mut Block, p: &ParticleData, 
         PairKernel::Avx512 => unsafe { block_avx512(b, p, c) },
         #[cfg(target_arch = "x86_64")]
         PairKernel::Avx2 => unsafe { block_avx2(b, p, c) },
-        _ => block::<true, false>(b, p, c),
+        _ => block::<LANES>(b, p, c),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
 unsafe fn block_avx512(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> Finished {
-    block::<true, true>(b, p, c)
+    block::<AVX512>(b, p, c)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn block_avx2(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> Finished {
-    block::<true, false>(b, p, c)
+    block::<AVX2>(b, p, c)
 }
 
-/// `LANES`: eight at a time where the guard allows (false only in the tests, which
-/// compare the two). `HW`: the AVX-512 compilation, whose eight go through
-/// [`avx512::lanes`].
+/// How [`block`] does its groups of eight: [`SCALAR`] one by one (only in the tests, which
+/// compare the paths), [`LANES`] through [`lanes`], [`AVX2`] and [`AVX512`] through
+/// [`avx2::lanes`] and [`avx512::lanes`] (only in those compilations).
+const SCALAR: u8 = 0;
+const LANES: u8 = 1;
+const AVX2: u8 = 2;
+const AVX512: u8 = 3;
+
+/// Step 7 for block `b`, eight at a time where the guard allows, by `PATH` (see [`LANES`]).
 #[inline(always)]
-fn block<const LANES: bool, const HW: bool>(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> Finished {
+fn block<const PATH: u8>(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> Finished {
     let n = b.f.len();
     assert!(b.t.len() == n && b.v.len() == n && b.w.len() == n);
     assert!(b.first + n <= p.x.len().min(p.x_ref.len()).min(p.radius.len()));
@@ -148,14 +158,16 @@ fn block<const LANES: bool, const HW: bool>(b: &mut Block, p: &ParticleData, c: 
     }
     let mut out = Finished::default();
     let mut local = 0;
-    while LANES && local + W <= n {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: HW is set only in the AVX-512 compilation, which runs only where the CPU
-        // has it (`PairKernel::available`).
-        let done =
-            if HW { unsafe { avx512::lanes(b, p, c, local, &mut out) } } else { lanes(b, p, c, local, &mut out) };
-        #[cfg(not(target_arch = "x86_64"))]
-        let done = lanes(b, p, c, local, &mut out);
+    while PATH != SCALAR && local + W <= n {
+        let done = match PATH {
+            // SAFETY: these paths are taken only in the AVX2 and AVX-512 compilations, which
+            // run only where the CPU has them (`PairKernel::available`).
+            #[cfg(target_arch = "x86_64")]
+            AVX2 => unsafe { avx2::lanes(b, p, c, local, &mut out) },
+            #[cfg(target_arch = "x86_64")]
+            AVX512 => unsafe { avx512::lanes(b, p, c, local, &mut out) },
+            _ => lanes(b, p, c, local, &mut out),
+        };
         if !done {
             for l in local..local + W {
                 one(b, p, c, l, &mut out);
@@ -358,7 +370,7 @@ mod tests {
             let mut b = Block { first: 0, f: &f, t: &t, v: &mut v, w: &mut w, next };
             let out = match kernel {
                 Some(k) => finish_block(k, &mut b, &p, &c),
-                None => block::<false, false>(&mut b, &p, &c),
+                None => block::<SCALAR>(&mut b, &p, &c),
             };
             (out, [v, w, nx, nv, nw])
         };
