@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The speed-up from 1 to 2 threads on the peers' 29 000-particle bed, measured in rounds
+# that each time one run on 1 thread and one on 2 threads right after each other (the
+# order alternating), and the median of the rounds' ratios.
+#
+# usage: benches/thread_scaling.sh [ROUNDS=6] [STEPS=1000] [PEERS=../shared/peers]
+#
+# Why rounds: on these VMs the speed of a core drifts by up to 2x within minutes, so one
+# 1-thread run and one 2-thread run taken minutes apart give a ratio that is as much drift
+# as scaling (session 15: 1.67x and 2.31x in two such pairs). Runs next to each other see
+# about the same drift, and the alternating order cancels a steady trend. Run nothing else
+# meanwhile: the 2-thread runs need both cores.
+set -euo pipefail
+ROUNDS=${1:-6}
+STEPS=${2:-1000}
+HERE=$(cd "$(dirname "$0")/.." && pwd)
+PEERS=${3:-$HERE/../shared/peers}
+BED="$PEERS/work/bed_dense.lig.data.gz"
+[ -f "$BED" ] || { echo "no bed at $BED (see $PEERS/README.md)" >&2; exit 2; }
+rate() {
+  indentdem bench --bed "$BED" --steps "$STEPS" --threads "$1" 2>/dev/null \
+    | python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); print(d["particle_steps_per_s"], d["state_digest"][:12])'
+}
+indentdem bench --bed "$BED" --steps 10 --threads 1 >/dev/null 2>&1 # the relaxed bed, cached (untimed)
+for k in $(seq 1 "$ROUNDS"); do
+  if [ $((k % 2)) = 1 ]; then
+    read -r one d1 < <(rate 1)
+    read -r two d2 < <(rate 2)
+  else
+    read -r two d2 < <(rate 2)
+    read -r one d1 < <(rate 1)
+  fi
+  [ "$d1" = "$d2" ] || { echo "round $k: the 1- and 2-thread runs differ ($d1, $d2)" >&2; exit 1; }
+  echo "$k $one $two"
+done | python3 -c '
+import statistics as st, sys
+rows = [line.split() for line in sys.stdin]
+print("round  1 thread [particle-steps/s]  2 threads  speed-up")
+for k, one, two in rows:
+    print(f"{k:>5}  {int(one):>26,}  {int(two):>9,}  {int(two) / int(one):.3f}")
+r = [int(two) / int(one) for _, one, two in rows]
+print(f"speed-up 1 -> 2 threads: median {st.median(r):.3f} (min {min(r):.3f}, max {max(r):.3f}) over {len(r)} rounds; "
+      f"median rates {int(st.median(int(x[1]) for x in rows)):,} and {int(st.median(int(x[2]) for x in rows)):,} particle-steps/s")
+'
