@@ -201,8 +201,5 @@ unsafe fn rest_measures(
         _mm256_storeu_pd(e.as_mut_ptr().add(4 * h), ke[h]);
         _mm256_storeu_pd(s.as_mut_ptr().add(4 * h), _mm256_sqrt_pd(speed2[h]));
     }
-    for l in 0..W {
-        out.kinetic_energy += e[l];
-        out.max_speed = out.max_speed.max(s[l]);
-    }
+    out.add_rest(&e, &s);
 }

@@ -189,8 +189,5 @@ unsafe fn rest_measures(
     let (mut e, mut s) = ([0.0; W], [0.0; W]);
     _mm512_storeu_pd(e.as_mut_ptr(), ke);
     _mm512_storeu_pd(s.as_mut_ptr(), _mm512_sqrt_pd(speed2));
-    for l in 0..W {
-        out.kinetic_energy += e[l];
-        out.max_speed = out.max_speed.max(s[l]);
-    }
+    out.add_rest(&e, &s);
 }

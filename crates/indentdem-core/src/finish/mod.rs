@@ -102,6 +102,16 @@ pub(crate) struct Finished {
 }
 
 impl Finished {
+    /// Add eight particles' kinetic energies [J] and speeds [m/s] (slots in lane order),
+    /// one at a time in slot order, so the energy has the bits of the scalar path's sum.
+    #[inline(always)]
+    fn add_rest(&mut self, kinetic_energy: &[f64; W], speed: &[f64; W]) {
+        for l in 0..W {
+            self.kinetic_energy += kinetic_energy[l];
+            self.max_speed = self.max_speed.max(speed[l]);
+        }
+    }
+
     /// Two blocks' findings, `self` the earlier (the energy is summed in block order).
     pub fn then(self, b: Finished) -> Finished {
         Finished {
@@ -267,11 +277,7 @@ fn rest_measures(p: &ParticleData, c: &FinishConsts, i: usize, (v2, w, inv_i): (
     }
     let half = L::splat(0.5);
     let ke = half * load(p.mass, i) * v2 + half * w.length_squared() / inv_i;
-    let speed = v2.sqrt();
-    for l in 0..W {
-        out.kinetic_energy += ke.0[l];
-        out.max_speed = out.max_speed.max(speed.0[l]);
-    }
+    out.add_rest(&ke.0, &v2.sqrt().0);
 }
 
 /// `(x + y) + z` of each lane, as `DVec3::element_sum`.
