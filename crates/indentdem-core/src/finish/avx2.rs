@@ -63,7 +63,11 @@ unsafe fn pattern(v: Vec3) -> Flat {
 
 #[inline(always)]
 unsafe fn map2(a: Flat, b: Flat, f: impl Fn(__m256d, __m256d) -> __m256d) -> Flat {
-    std::array::from_fn(|k| f(a[k], b[k]))
+    // Spelt out: with `std::array::from_fn` one of these loops stayed out of line and
+    // called `_mm256_mul_pd` six times per group instead of inlining it (`objdump -d`);
+    // spelt out, step 7 took 0.942x and 0.953x the time (`benches/ab_steps.sh` with
+    // PAIR_KERNEL=avx2, 10 rounds each), the same bits.
+    [f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3]), f(a[4], b[4]), f(a[5], b[5])]
 }
 
 /// `(x·x + y·y) + z·z` of each particle.

@@ -313,9 +313,15 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
 /// measured, the pair pass without these gathers and those of the batch's particle data
 /// ([`batch`]) took 0.75x the time (`benches/ab_steps.sh`, 10 rounds on the 29 000 bed),
 /// the same bits.
+///
+/// It has no `#[target_feature]` of its own (Rust refuses `#[inline(always)]` with one) so
+/// that it is inlined into `block_avx512`, whose AVX-512 its intrinsics then use: as a
+/// call of its own (`#[inline]` and the feature) it took 14.6 % of the step's samples, with
+/// a frame of six saved registers per eight pairs; inlined, the pair pass took 0.972x
+/// the time (`benches/ab_steps.sh`, 16 rounds on the 29 000 bed), the same bits.
+/// Callers must run where AVX-512F is available: only `block::<true, ..>` calls it.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
+#[inline(always)]
 unsafe fn pick8_avx512(
     pairs: &[Pair],
     k0: usize,
