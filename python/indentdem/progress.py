@@ -93,7 +93,8 @@ def describe(p: dict) -> str:
     parts.append(f"{p.get('steps_per_s') or 0:,.0f} steps/s")
     if p.get("fraction") is not None:
         parts.append(f"{100 * p['fraction']:.0f} %")
-        parts.append(f"ETA {hms(p.get('eta_s'))}")
+        # "in": a time left, not a clock time (the heartbeat lines start with one).
+        parts.append(f"ETA in {hms(p.get('eta_s'))}")
     return ", ".join(parts)
 
 

@@ -63,7 +63,7 @@ def test_heartbeat_lines_name_stage_time_rate_and_eta(tmp_path):
         time.sleep(0.35)
     lines = log.getvalue().splitlines()
     assert lines and all("a: indent" in line for line in lines)  # finished and stale runs are not shown
-    assert "h/r_i = 0.125" in lines[0] and "steps/s" in lines[0] and "50 %" in lines[0] and "ETA 0:00:00" in lines[0]
+    assert "h/r_i = 0.125" in lines[0] and "steps/s" in lines[0] and "50 %" in lines[0] and "ETA in 0:00:00" in lines[0]
 
 
 def test_rate_and_eta_are_measured_over_the_current_stage_only(tmp_path):
