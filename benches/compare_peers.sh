@@ -14,10 +14,8 @@ HERE=$(cd "$(dirname "$0")/.." && pwd)
 PEERS=${3:-$HERE/../shared/peers}
 source "$HERE/benches/peers_setup.sh"
 
-ours() {
-  indentdem bench --bed "$BED" --steps "$STEPS" --threads "$1" 2>/dev/null \
-    | python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); print(d["particle_steps_per_s"], d["contacts_per_particle"], d["state_digest"][:12])'
-}
+source "$HERE/benches/bench_fields.sh"
+ours() { bench_fields "$BED" "$STEPS" "$1" particle_steps_per_s contacts_per_particle state_digest; }
 
 printf '%-8s %-14s %-14s %-14s %-10s %-10s %s\n' threads indentdem LIGGGHTS LAMMPS "x LIGGGHTS" "x LAMMPS" digest
 for t in $THREADS; do

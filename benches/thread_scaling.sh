@@ -17,10 +17,8 @@ HERE=$(cd "$(dirname "$0")/.." && pwd)
 PEERS=${3:-$HERE/../shared/peers}
 BED="$PEERS/work/bed_dense.lig.data.gz"
 [ -f "$BED" ] || { echo "no bed at $BED (see $PEERS/README.md)" >&2; exit 2; }
-rate() {
-  indentdem bench --bed "$BED" --steps "$STEPS" --threads "$1" 2>/dev/null \
-    | python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); print(d["particle_steps_per_s"], d["state_digest"][:12])'
-}
+source "$HERE/benches/bench_fields.sh"
+rate() { bench_fields "$BED" "$STEPS" "$1" particle_steps_per_s state_digest; }
 indentdem bench --bed "$BED" --steps 10 --threads 1 >/dev/null 2>&1 # the relaxed bed, cached (untimed)
 for k in $(seq 1 "$ROUNDS"); do
   if [ $((k % 2)) = 1 ]; then
