@@ -260,7 +260,7 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
             n = unsafe { pick8_avx512(b.pairs, k0, x, inp.radius, b.reach, &mut picked, n) };
             if n >= W {
                 let first: &[usize; W] = picked[..W].try_into().expect("8 lanes");
-                batch::<VEX>(b, inp, first, W);
+                batch::<HW, VEX>(b, inp, first, W);
                 picked.copy_within(W.., 0);
                 n -= W;
             }
@@ -288,7 +288,7 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
         let pick = pr.active | !(d2 > sum * sum);
         n += usize::from(pick);
         if n == W {
-            batch::<VEX>(b, inp, &idx, W);
+            batch::<HW, VEX>(b, inp, &idx, W);
             n = 0;
         }
     }
@@ -296,7 +296,7 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
         for l in n..W {
             idx[l] = idx[0]; // padding lanes repeat a real pair; they are not written back
         }
-        batch::<VEX>(b, inp, &idx, n);
+        batch::<HW, VEX>(b, inp, &idx, n);
     }
 }
 
@@ -308,11 +308,12 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
 /// and the particles are not read. Panics, as the scalar pick's indexing does, when a slot
 /// is out of `x` or `radius`.
 ///
-/// Positions and radii are read by scalar loads ([`each`]) and the pairs' fields by one
-/// 64-bit load per pair, not by the AVX-512 gather instruction: on the Skylake-SP machine
-/// measured, the pair pass without these gathers and those of the batch's particle data
-/// ([`batch`]) took 0.75x the time (`benches/ab_steps.sh`, 10 rounds on the 29 000 bed),
-/// the same bits.
+/// Positions are read by one 256-bit load each and a transpose ([`rows3_avx512`]; by scalar
+/// loads, [`each`], when a slot is the last particle's), radii by scalar loads, and the
+/// pairs' fields by one 64-bit load per pair, not by the AVX-512 gather instruction: on the
+/// Skylake-SP machine measured, the pair pass without these gathers and those of the
+/// batch's particle data ([`batch`]) took 0.75x the time (`benches/ab_steps.sh`, 10 rounds
+/// on the 29 000 bed), the same bits.
 ///
 /// It has no `#[target_feature]` of its own (Rust refuses `#[inline(always)]` with one) so
 /// that it is inlined into `block_avx512`, whose AVX-512 its intrinsics then use: as a
@@ -364,9 +365,19 @@ unsafe fn pick8_avx512(
     // SAFETY (get_unchecked): every slot was checked above.
     let (xi, xj) = (|l: usize| x.get_unchecked(iv[l] as usize), |l: usize| x.get_unchecked(jv[l] as usize));
     let lanes = |v: [f64; W]| _mm512_loadu_pd(v.as_ptr());
-    let dx = _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).x)), lanes(each::<true>(|l| &xj(l).x)));
-    let dy = _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).y)), lanes(each::<true>(|l| &xj(l).y)));
-    let dz = _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).z)), lanes(each::<true>(|l| &xj(l).z)));
+    let last = _mm512_set1_epi64(x.len() as i64 - 1);
+    let (dx, dy, dz) = if _mm512_cmpge_epu64_mask(i, last) | _mm512_cmpge_epu64_mask(j, last) == 0 {
+        // Every slot is below the last: one 256-bit load per position (`rows3_avx512`).
+        let (a, b) = (rows3_avx512(x, &iv.map(|s| s as usize)), rows3_avx512(x, &jv.map(|s| s as usize)));
+        let v = |l: L| _mm512_loadu_pd(l.0.as_ptr());
+        (_mm512_sub_pd(v(a.x), v(b.x)), _mm512_sub_pd(v(a.y), v(b.y)), _mm512_sub_pd(v(a.z), v(b.z)))
+    } else {
+        (
+            _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).x)), lanes(each::<true>(|l| &xj(l).x))),
+            _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).y)), lanes(each::<true>(|l| &xj(l).y))),
+            _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).z)), lanes(each::<true>(|l| &xj(l).z))),
+        )
+    };
     let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
     let ri = each::<true>(|l| radius.get_unchecked(iv[l] as usize));
     let rj = each::<true>(|l| radius.get_unchecked(jv[l] as usize));
@@ -421,6 +432,36 @@ fn each<'a, const VEX: bool>(at: impl Fn(usize) -> &'a f64) -> [f64; W] {
     from_fn(|l| *at(l))
 }
 
+/// The lanes of `a[s[l]]`: for each slot one 256-bit load (its x, y, z and the next
+/// vector's x, unused), then a transpose of the eight rows (4 inserts, 4 unpacks and 3
+/// permutes), instead of 24 scalar loads into lanes ([`each`]: 12 of them with a shuffle,
+/// and 9 inserts). Used for x, v and ω in the AVX-512 pick and batch: on the Skylake-SP
+/// machine measured, the step took 0.88x the time (`benches/ab_steps.sh`, 16 rounds on the
+/// 29 000 bed; 0.88x with the builds' order swapped, 12 rounds), the same bits.
+/// Callers must run where AVX-512F is available, with `s[l] + 1 < a.len()` for every lane.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn rows3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
+    use std::arch::x86_64::*;
+    const _: () = assert!(std::mem::size_of::<Vec3>() == 24 && std::mem::align_of::<Vec3>() == 8);
+    let at = |l: usize| a.as_ptr().add(s[l]) as *const f64;
+    // r_k = [x y z · of slot k | x y z · of slot k + 4].
+    let row =
+        |k: usize| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(_mm256_loadu_pd(at(k))), _mm256_loadu_pd(at(k + 4)));
+    let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+    // Per 128-bit quarter: [x0 x1 z0 z1 x4 x5 z4 z5], [y0 y1 · · y4 y5 · ·], and the same of 2, 3, 6, 7.
+    let (xz01, y01) = (_mm512_unpacklo_pd(r0, r1), _mm512_unpackhi_pd(r0, r1));
+    let (xz23, y23) = (_mm512_unpacklo_pd(r2, r3), _mm512_unpackhi_pd(r2, r3));
+    let first = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
+    let second = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+    let lanes = |v: __m512d| L(std::mem::transmute::<__m512d, [f64; W]>(v));
+    V3 {
+        x: lanes(_mm512_permutex2var_pd(xz01, first, xz23)),
+        y: lanes(_mm512_permutex2var_pd(y01, first, y23)),
+        z: lanes(_mm512_permutex2var_pd(xz01, second, xz23)),
+    }
+}
+
 /// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it
 /// reads nothing and changes nothing).
 #[inline(always)]
@@ -446,7 +487,7 @@ fn prefetch_particle(inp: &PairInputs, j: usize) {
 
 /// Gather the pairs `idx` into lanes, evaluate, and write back the first `n` lanes.
 #[inline(always)]
-fn batch<const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
+fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
     let pr: [&Pair; W] = from_fn(|l| &b.pairs[idx[l]]);
     let (i, j): ([usize; W], [usize; W]) = (from_fn(|l| pr[l].i as usize), from_fn(|l| pr[l].j as usize));
     // One parameter set for the whole batch (one material) is the common case: broadcast.
@@ -475,13 +516,29 @@ fn batch<const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: 
         (of1(inp.mass, &i), of1(inp.mass, &j)),
         (of1(inp.inv_inertia, &i), of1(inp.inv_inertia, &j)),
     );
+    // x, v and ω: one 256-bit load per vector in the AVX-512 build when every slot is below
+    // the last (`rows3_avx512` also reads the next vector's x). Not through the closure
+    // `of`: a closure does not get `block_avx512`'s target features, and would call each
+    // intrinsic out of line.
+    let n_particles = inp.x.len(); // also that of v and ω (`evaluate_pairs` checks)
+    #[cfg(target_arch = "x86_64")]
+    let ([xi, xj], [vi, vj], [wi, wj]) = if HW && i.iter().chain(&j).all(|&s| s + 1 < n_particles) {
+        // SAFETY: HW is set only in the AVX-512 build; every slot and the next are in x, v, ω.
+        let rows = |a: &[Vec3]| unsafe { [rows3_avx512(a, &i), rows3_avx512(a, &j)] };
+        (rows(inp.x), rows(inp.v), rows(inp.omega))
+    } else {
+        ([of(inp.x, &i), of(inp.x, &j)], [of(inp.v, &i), of(inp.v, &j)], [of(inp.omega, &i), of(inp.omega, &j)])
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let ([xi, xj], [vi, vj], [wi, wj]) =
+        ([of(inp.x, &i), of(inp.x, &j)], [of(inp.v, &i), of(inp.v, &j)], [of(inp.omega, &i), of(inp.omega, &j)]);
     let lanes = PairLanes {
-        xi: of(inp.x, &i),
-        xj: of(inp.x, &j),
-        vi: of(inp.v, &i),
-        vj: of(inp.v, &j),
-        wi: of(inp.omega, &i),
-        wj: of(inp.omega, &j),
+        xi,
+        xj,
+        vi,
+        vj,
+        wi,
+        wj,
         spring: V3 {
             x: L(from_fn(|l| pr[l].hist.spring.x)),
             y: L(from_fn(|l| pr[l].hist.spring.y)),
@@ -828,5 +885,33 @@ mod tests {
         });
         let message = caught.expect_err("a panic").downcast::<String>().expect("a message");
         assert!(message.contains("a slot is out of the 24 particles"), "{message}");
+    }
+
+    /// The 256-bit rows and their transpose give every lane's vector, the same bits as
+    /// reading it: repeated slots, neighbours, the last slot allowed (`n − 2`), and NaN.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx512_rows_are_the_vectors() {
+        if !PairKernel::Avx512.available() {
+            eprintln!("no AVX-512 on this CPU: nothing to compare");
+            return;
+        }
+        let mut rng = seeded_rng(9);
+        let n = 40;
+        let mut a: Vec<Vec3> =
+            (0..n).map(|_| Vec3::new(uniform(&mut rng) - 0.5, uniform(&mut rng), -uniform(&mut rng))).collect();
+        a[5].y = f64::NAN;
+        a[6] = Vec3::new(-0.0, f64::INFINITY, f64::MIN_POSITIVE / 4.0);
+        let slot_sets = [[0, 1, 2, 3, 4, 5, 6, 7], [38, 0, 38, 5, 6, 6, 1, 37], [7, 6, 5, 4, 3, 2, 1, 0]];
+        let random: Vec<[usize; W]> =
+            (0..50).map(|_| from_fn(|_| (uniform(&mut rng) * (n - 1) as f64) as usize)).collect();
+        for s in slot_sets.iter().chain(&random) {
+            // SAFETY: the CPU has AVX-512 (checked above); every slot is below n − 1.
+            let v = unsafe { rows3_avx512(&a, s) };
+            for (l, &slot) in s.iter().enumerate() {
+                let got = [v.x.0[l], v.y.0[l], v.z.0[l]].map(f64::to_bits);
+                assert_eq!(got, a[slot].to_array().map(f64::to_bits), "lane {l}, slot {slot}");
+            }
+        }
     }
 }
