@@ -462,6 +462,40 @@ unsafe fn rows3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
     }
 }
 
+/// [`rows3_avx512`] with AVX2: the same 256-bit rows, transposed four at a time
+/// ([`four_rows_avx2`]); used for x, v and ω in the AVX2 batch (its pick is scalar). With
+/// `PAIR_KERNEL=avx2` on the Skylake-SP machine measured, the step took 0.944x the time
+/// (`benches/ab_steps.sh`, 10 rounds on the 29 000 bed; 0.927x with the order swapped), the
+/// same bits; callgrind counts 10.9 % fewer instructions per step.
+/// Callers must run where AVX2 is available, with `s[l] + 1 < a.len()` for every lane.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn rows3_avx2(a: &[Vec3], s: &[usize; W]) -> V3 {
+    use std::arch::x86_64::__m256d;
+    let ([x0, y0, z0], [x1, y1, z1]) = (four_rows_avx2(a, s, 0), four_rows_avx2(a, s, 4));
+    let lanes = |lo: __m256d, hi: __m256d| L(std::mem::transmute::<[__m256d; 2], [f64; W]>([lo, hi]));
+    V3 { x: lanes(x0, x1), y: lanes(y0, y1), z: lanes(z0, z1) }
+}
+
+/// x, y and z of `a[s[h]]` to `a[s[h + 3]]`: four 256-bit rows, 4 unpacks and 3 lane
+/// permutes (no closures: they would not get the caller's target features).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn four_rows_avx2(a: &[Vec3], s: &[usize; W], h: usize) -> [std::arch::x86_64::__m256d; 3] {
+    use std::arch::x86_64::*;
+    let p = a.as_ptr();
+    let (r0, r1) = (_mm256_loadu_pd(p.add(s[h]) as *const f64), _mm256_loadu_pd(p.add(s[h + 1]) as *const f64));
+    let (r2, r3) = (_mm256_loadu_pd(p.add(s[h + 2]) as *const f64), _mm256_loadu_pd(p.add(s[h + 3]) as *const f64));
+    // [x0 x1 z0 z1], [y0 y1 · ·] of the first two rows; the same of the next two.
+    let (xz01, y01) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
+    let (xz23, y23) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
+    [
+        _mm256_permute2f128_pd::<0x20>(xz01, xz23),
+        _mm256_permute2f128_pd::<0x20>(y01, y23),
+        _mm256_permute2f128_pd::<0x31>(xz01, xz23),
+    ]
+}
+
 /// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it
 /// reads nothing and changes nothing).
 #[inline(always)]
@@ -522,9 +556,14 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     // intrinsic out of line.
     let n_particles = inp.x.len(); // also that of v and ω (`evaluate_pairs` checks)
     #[cfg(target_arch = "x86_64")]
-    let ([xi, xj], [vi, vj], [wi, wj]) = if HW && i.iter().chain(&j).all(|&s| s + 1 < n_particles) {
+    let fits = VEX && i.iter().chain(&j).all(|&s| s + 1 < n_particles);
+    let ([xi, xj], [vi, vj], [wi, wj]) = if HW && fits {
         // SAFETY: HW is set only in the AVX-512 build; every slot and the next are in x, v, ω.
         let rows = |a: &[Vec3]| unsafe { [rows3_avx512(a, &i), rows3_avx512(a, &j)] };
+        (rows(inp.x), rows(inp.v), rows(inp.omega))
+    } else if fits {
+        // SAFETY: VEX is set only in the AVX2 and AVX-512 builds; the slots as above.
+        let rows = |a: &[Vec3]| unsafe { [rows3_avx2(a, &i), rows3_avx2(a, &j)] };
         (rows(inp.x), rows(inp.v), rows(inp.omega))
     } else {
         ([of(inp.x, &i), of(inp.x, &j)], [of(inp.v, &i), of(inp.v, &j)], [of(inp.omega, &i), of(inp.omega, &j)])
@@ -887,13 +926,16 @@ mod tests {
         assert!(message.contains("a slot is out of the 24 particles"), "{message}");
     }
 
-    /// The 256-bit rows and their transpose give every lane's vector, the same bits as
-    /// reading it: repeated slots, neighbours, the last slot allowed (`n − 2`), and NaN.
+    /// The 256-bit rows and their transposes (AVX-512 and AVX2) give every lane's vector,
+    /// the same bits as reading it: repeated slots, neighbours, the last slot allowed
+    /// (`n − 2`), and NaN.
     #[cfg(target_arch = "x86_64")]
     #[test]
-    fn the_avx512_rows_are_the_vectors() {
-        if !PairKernel::Avx512.available() {
-            eprintln!("no AVX-512 on this CPU: nothing to compare");
+    fn the_rows_are_the_vectors() {
+        let kernels: Vec<PairKernel> =
+            [PairKernel::Avx512, PairKernel::Avx2].into_iter().filter(|k| k.available()).collect();
+        if kernels.is_empty() {
+            eprintln!("neither AVX-512 nor AVX2 on this CPU: nothing to compare");
             return;
         }
         let mut rng = seeded_rng(9);
@@ -905,12 +947,18 @@ mod tests {
         let slot_sets = [[0, 1, 2, 3, 4, 5, 6, 7], [38, 0, 38, 5, 6, 6, 1, 37], [7, 6, 5, 4, 3, 2, 1, 0]];
         let random: Vec<[usize; W]> =
             (0..50).map(|_| from_fn(|_| (uniform(&mut rng) * (n - 1) as f64) as usize)).collect();
-        for s in slot_sets.iter().chain(&random) {
-            // SAFETY: the CPU has AVX-512 (checked above); every slot is below n − 1.
-            let v = unsafe { rows3_avx512(&a, s) };
+        for (kernel, s) in kernels.iter().flat_map(|k| slot_sets.iter().chain(&random).map(move |s| (k, s))) {
+            // SAFETY: the CPU has the kernel's instructions (checked above); every slot is
+            // below n − 1.
+            let v = unsafe {
+                match kernel {
+                    PairKernel::Avx512 => rows3_avx512(&a, s),
+                    _ => rows3_avx2(&a, s),
+                }
+            };
             for (l, &slot) in s.iter().enumerate() {
                 let got = [v.x.0[l], v.y.0[l], v.z.0[l]].map(f64::to_bits);
-                assert_eq!(got, a[slot].to_array().map(f64::to_bits), "lane {l}, slot {slot}");
+                assert_eq!(got, a[slot].to_array().map(f64::to_bits), "{kernel:?}: lane {l}, slot {slot}");
             }
         }
     }
