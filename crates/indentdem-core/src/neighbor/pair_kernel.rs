@@ -550,23 +550,25 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
         (of1(inp.mass, &i), of1(inp.mass, &j)),
         (of1(inp.inv_inertia, &i), of1(inp.inv_inertia, &j)),
     );
-    // x, v and ω: one 256-bit load per vector in the AVX-512 build when every slot is below
-    // the last (`rows3_avx512` also reads the next vector's x). Not through the closure
-    // `of`: a closure does not get `block_avx512`'s target features, and would call each
-    // intrinsic out of line.
-    let n_particles = inp.x.len(); // also that of v and ω (`evaluate_pairs` checks)
+    // x, v and ω: one 256-bit load per vector in the AVX-512 and AVX2 builds when every slot
+    // is below the last (the rows also read the next vector's x). Not through the closure
+    // `of`: a closure does not get `block_avx512`'s (`block_avx2`'s) target features, and
+    // would call each intrinsic out of line.
     #[cfg(target_arch = "x86_64")]
-    let fits = VEX && i.iter().chain(&j).all(|&s| s + 1 < n_particles);
-    let ([xi, xj], [vi, vj], [wi, wj]) = if HW && fits {
-        // SAFETY: HW is set only in the AVX-512 build; every slot and the next are in x, v, ω.
-        let rows = |a: &[Vec3]| unsafe { [rows3_avx512(a, &i), rows3_avx512(a, &j)] };
-        (rows(inp.x), rows(inp.v), rows(inp.omega))
-    } else if fits {
-        // SAFETY: VEX is set only in the AVX2 and AVX-512 builds; the slots as above.
-        let rows = |a: &[Vec3]| unsafe { [rows3_avx2(a, &i), rows3_avx2(a, &j)] };
-        (rows(inp.x), rows(inp.v), rows(inp.omega))
-    } else {
-        ([of(inp.x, &i), of(inp.x, &j)], [of(inp.v, &i), of(inp.v, &j)], [of(inp.omega, &i), of(inp.omega, &j)])
+    let ([xi, xj], [vi, vj], [wi, wj]) = {
+        let n_particles = inp.x.len(); // also that of v and ω (`evaluate_pairs` checks)
+        let fits = VEX && i.iter().chain(&j).all(|&s| s + 1 < n_particles);
+        if HW && fits {
+            // SAFETY: HW is set only in the AVX-512 build; every slot and the next are in x, v, ω.
+            let rows = |a: &[Vec3]| unsafe { [rows3_avx512(a, &i), rows3_avx512(a, &j)] };
+            (rows(inp.x), rows(inp.v), rows(inp.omega))
+        } else if fits {
+            // SAFETY: VEX is set only in the AVX2 and AVX-512 builds; the slots as above.
+            let rows = |a: &[Vec3]| unsafe { [rows3_avx2(a, &i), rows3_avx2(a, &j)] };
+            (rows(inp.x), rows(inp.v), rows(inp.omega))
+        } else {
+            ([of(inp.x, &i), of(inp.x, &j)], [of(inp.v, &i), of(inp.v, &j)], [of(inp.omega, &i), of(inp.omega, &j)])
+        }
     };
     #[cfg(not(target_arch = "x86_64"))]
     let ([xi, xj], [vi, vj], [wi, wj]) =
