@@ -554,6 +554,8 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     // is below the last (the rows also read the next vector's x). Not through the closure
     // `of`: a closure does not get `block_avx512`'s (`block_avx2`'s) target features, and
     // would call each intrinsic out of line.
+    let by_scalars =
+        || ([of(inp.x, &i), of(inp.x, &j)], [of(inp.v, &i), of(inp.v, &j)], [of(inp.omega, &i), of(inp.omega, &j)]);
     #[cfg(target_arch = "x86_64")]
     let ([xi, xj], [vi, vj], [wi, wj]) = {
         let n_particles = inp.x.len(); // also that of v and ω (`evaluate_pairs` checks)
@@ -567,12 +569,11 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
             let rows = |a: &[Vec3]| unsafe { [rows3_avx2(a, &i), rows3_avx2(a, &j)] };
             (rows(inp.x), rows(inp.v), rows(inp.omega))
         } else {
-            ([of(inp.x, &i), of(inp.x, &j)], [of(inp.v, &i), of(inp.v, &j)], [of(inp.omega, &i), of(inp.omega, &j)])
+            by_scalars()
         }
     };
     #[cfg(not(target_arch = "x86_64"))]
-    let ([xi, xj], [vi, vj], [wi, wj]) =
-        ([of(inp.x, &i), of(inp.x, &j)], [of(inp.v, &i), of(inp.v, &j)], [of(inp.omega, &i), of(inp.omega, &j)]);
+    let ([xi, xj], [vi, vj], [wi, wj]) = by_scalars();
     let lanes = PairLanes {
         xi,
         xj,
