@@ -3,7 +3,7 @@
 //! particles never reordered. The fast path (cell grid, Verlet list, rayon, spatial
 //! sorting) must match it to round-off.
 
-use crate::contact::{self, kinematics, ContactHistory};
+use crate::contact::{self, kinematics, ContactHistory, PairConst};
 use crate::materials::{ContactParams, MaterialTable};
 use crate::math::Vec3;
 use crate::particles::Particles;
@@ -89,9 +89,9 @@ impl ReferenceSim {
                 let h = self.contacts.entry(key).or_default();
                 let k = kinematics::particle_pair(p.x[i], p.x[j], ri, rj, p.v[i], p.v[j], p.omega[i], p.omega[j]);
                 let params = self.materials.pair(p.material[i], p.material[j]);
-                let (mi, mj) = (p.mass[i], p.mass[j]);
-                let lever = ri * p.inv_inertia[i] + rj * p.inv_inertia[j];
-                let out = contact::evaluate(params, &k, ri * rj / (ri + rj), mi * mj / (mi + mj), lever, dt, h);
+                let (m, inv_inertia) = ((p.mass[i], p.mass[j]), (p.inv_inertia[i], p.inv_inertia[j]));
+                let konst = PairConst::of_pair(params, (ri, rj), m, inv_inertia);
+                let out = contact::evaluate_with(params, &k, &konst, dt, h);
                 if !out.alive {
                     self.contacts.remove(&key);
                     continue;

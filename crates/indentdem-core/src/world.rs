@@ -756,8 +756,6 @@ impl World {
         self.pairs.fill_rows(|i, row| {
             let mut m = 0;
             merge_row(&near[i], kept_of(i), |j, hist| {
-                // The pair's other constants (from R*, paper Eq 5, m* and the rolling lever)
-                // are recomputed by the pair pass from the particles.
                 let params = mats.pair_index(p.material[i], p.material[j as usize]);
                 let params = u16::try_from(params).expect("MaterialTable holds at most 256 materials");
                 let s = j as usize;
@@ -770,6 +768,7 @@ impl World {
             debug_assert_eq!(m, row.len());
         });
         drop(near);
+        self.pairs.set_constants(&p.radius, &p.mass, &p.inv_inertia, mats.all_params());
 
         // Wall candidates: particles within the skin of the wall, plus carried contacts.
         for (w, carried) in self.walls.iter_mut().zip(carried_walls.into_iter().chain(std::iter::repeat_with(Vec::new)))
@@ -836,16 +835,8 @@ impl World {
     /// the largest squared displacement of a particle since the list was built [m²].
     fn compute_pairs(&mut self, record: bool, max_d2: f64) {
         let p = &mut self.particles;
-        let inputs = PairInputs {
-            x: &p.x,
-            v: &p.v,
-            omega: &p.omega,
-            radius: &p.radius,
-            mass: &p.mass,
-            inv_inertia: &p.inv_inertia,
-            laws: &self.laws,
-            dt: self.cfg.dt,
-        };
+        let inputs =
+            PairInputs { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, laws: &self.laws, dt: self.cfg.dt };
         let prefetch = p.len() >= pair_kernel::PREFETCH_FROM;
         let reach = crate::neighbor::pairs::reach(max_d2);
         let (pairs, kernel) = (&mut self.pairs, self.kernel);

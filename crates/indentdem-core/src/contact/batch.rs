@@ -186,10 +186,6 @@ pub struct LawConsts {
     pub mu: f64,
     /// μ_r.
     pub mu_r: f64,
-    /// f_ce / R* = (3/2)·π·Γ [N/m] (paper Eq 4).
-    pub f_ce_per_r: f64,
-    /// Damping ratio β.
-    pub beta: f64,
 }
 
 impl LawConsts {
@@ -204,30 +200,6 @@ impl LawConsts {
             k_t: p.k_t,
             mu: p.mu,
             mu_r: p.mu_r,
-            f_ce_per_r: p.f_ce_per_r,
-            beta: p.beta,
         })
     }
-}
-
-/// The pair constants of [`super::PairConst::new`] for eight pairs, from the two particles'
-/// radii [m], masses [kg] and inverse moments of inertia [1/(kg·m²)]: f_ce, c_n, c_t and the
-/// rolling lever, with the same operations (so the same bits) as the scalar constructor.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn pair_constants(
-    f_ce_per_r: L,
-    beta: L,
-    k_e: L,
-    k_t: L,
-    (r_i, r_j): (L, L),
-    (m_i, m_j): (L, L),
-    (inv_inertia_i, inv_inertia_j): (L, L),
-) -> (L, L, L, L) {
-    let r_eff = r_i * r_j / (r_i + r_j); // R*, paper Eq 5
-    let m_eff = m_i * m_j / (m_i + m_j);
-    let two_beta = L::splat(2.0) * beta; // damping::dashpot: 2β·sqrt(k·m*)
-    let c_n = two_beta * (k_e * m_eff).sqrt();
-    let c_t = two_beta * (k_t * m_eff).sqrt();
-    (f_ce_per_r * r_eff, c_n, c_t, r_i * inv_inertia_i + r_j * inv_inertia_j)
 }

@@ -37,8 +37,10 @@ pub struct ContactOutput {
 }
 
 /// Constants of one pair, computed once per neighbour-list build (they depend only on the
-/// two particles and their materials).
+/// two particles and their materials). `repr(C)`: the pair pass reads the four as one
+/// 256-bit row, in this order (`neighbor::pair_kernel`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
 pub struct PairConst {
     /// JKR pull-off force f_ce = (3/2)·π·R*·Γ [N] (paper Eq 4).
     pub f_ce: f64,
@@ -61,6 +63,20 @@ impl PairConst {
             c_t: dashpot(p.beta, p.k_t, m_eff),
             lever,
         }
+    }
+
+    /// Constants of a particle pair from the two radii [m], masses [kg] and inverse moments
+    /// of inertia [1/(kg·m²)]: R* = r_i·r_j/(r_i + r_j) (paper Eq 5), m* = m_i·m_j/(m_i + m_j)
+    /// and the lever r_i/I_i + r_j/I_j.
+    #[inline]
+    pub fn of_pair(
+        p: &ContactParams,
+        (r_i, r_j): (f64, f64),
+        (m_i, m_j): (f64, f64),
+        (inv_inertia_i, inv_inertia_j): (f64, f64),
+    ) -> Self {
+        let lever = r_i * inv_inertia_i + r_j * inv_inertia_j;
+        PairConst::new(p, r_i * r_j / (r_i + r_j), m_i * m_j / (m_i + m_j), lever)
     }
 }
 

@@ -14,8 +14,9 @@
 //! time. All three give identical results (`tests/batched_law_is_the_scalar_law.rs`).
 
 use super::pairs::{Pair, PairList, Spill, Spills};
-use crate::contact::batch::{evaluate_lanes, pair_constants, LawConsts, PairLanes};
+use crate::contact::batch::{evaluate_lanes, LawConsts, PairLanes};
 use crate::contact::lanes::{L, M, V3, W};
+use crate::contact::PairConst;
 use crate::math::Vec3;
 use std::array::from_fn;
 
@@ -87,10 +88,6 @@ pub struct PairInputs<'a> {
     pub omega: &'a [Vec3],
     /// Radii [m].
     pub radius: &'a [f64],
-    /// Masses [kg].
-    pub mass: &'a [f64],
-    /// Inverse moments of inertia [1/(kg·m²)].
-    pub inv_inertia: &'a [f64],
     /// Law constants by the pair's parameter index.
     pub laws: &'a [LawConsts],
     /// Time step [s].
@@ -140,19 +137,32 @@ pub fn evaluate_pairs(
     assert!(f.len() == n && t.len() == n && list.force.len() == list.pairs.len());
     // The batch reads every input at the slots the pick checked against x and radius.
     assert!([inp.x, inp.v, inp.omega].iter().all(|a| a.len() == n), "one position, velocity, ω per particle");
-    assert!([inp.radius, inp.mass, inp.inv_inertia].iter().all(|a| a.len() == n), "one r, m, 1/I per particle");
+    assert!(inp.radius.len() == n, "one radius per particle");
+    assert!(list.konst.len() == list.pairs.len(), "the list's constants are set (PairList::set_constants)");
     let bounds = list.blocks();
     list.forces_unknown = !record;
-    let PairList { pairs, force, spills, .. } = list;
-    let (mut pairs, mut force, mut f, mut t) = (&mut pairs[..], &mut force[..], f, t);
+    let PairList { pairs, konst, force, spills, .. } = list;
+    let (mut pairs, mut konst, mut force, mut f, mut t) = (&mut pairs[..], &konst[..], &mut force[..], f, t);
     let mut blocks = Vec::with_capacity(n_blocks);
     for ((lo, hi, len), spills) in bounds.into_iter().zip(spills.iter_mut()) {
         let (p_b, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
+        let (konst_b, konst_rest) = konst.split_at(len);
+        konst = konst_rest;
         let (force_b, force_rest) = std::mem::take(&mut force).split_at_mut(len);
         let (f_b, f_rest) = std::mem::take(&mut f).split_at_mut(hi - lo);
         let (t_b, t_rest) = std::mem::take(&mut t).split_at_mut(hi - lo);
         (pairs, force, f, t) = (p_rest, force_rest, f_rest, t_rest);
-        blocks.push(Block { first: lo, pairs: p_b, force: force_b, record, reach, f: f_b, t: t_b, spills });
+        blocks.push(Block {
+            first: lo,
+            pairs: p_b,
+            konst: konst_b,
+            force: force_b,
+            record,
+            reach,
+            f: f_b,
+            t: t_b,
+            spills,
+        });
     }
     crate::parallel::map_blocks(
         blocks,
@@ -178,8 +188,6 @@ pub fn evaluate_pairs(
 
 /// The law constants of a batch's eight pairs as lanes.
 struct LawLanes {
-    f_ce_per_r: L,
-    beta: L,
     k_e: L,
     k_t: L,
     k_p: L,
@@ -194,8 +202,6 @@ impl LawLanes {
     #[inline(always)]
     fn of(lanes: impl Fn(fn(&LawConsts) -> f64) -> L) -> Self {
         LawLanes {
-            f_ce_per_r: lanes(|c| c.f_ce_per_r),
-            beta: lanes(|c| c.beta),
             k_e: lanes(|c| c.k_e),
             k_t: lanes(|c| c.k_t),
             k_p: lanes(|c| c.k_p),
@@ -212,6 +218,8 @@ struct Block<'a> {
     /// Slot of the block's first particle.
     first: usize,
     pairs: &'a mut [Pair],
+    /// The pairs' constants (`PairList::konst`).
+    konst: &'a [PairConst],
     force: &'a mut [Vec3],
     /// Whether to write `force`.
     record: bool,
@@ -496,6 +504,66 @@ unsafe fn four_rows_avx2(a: &[Vec3], s: &[usize; W], h: usize) -> [std::arch::x8
     ]
 }
 
+/// f_ce, c_n, c_t and the lever of the pairs `s` as lanes: one 256-bit load per pair (its
+/// [`PairConst`], `repr(C)`) and a transpose of the eight rows (4 inserts, 4 unpacks and 4
+/// permutes), as [`rows3_avx512`] with the fourth number used.
+/// Callers must run where AVX-512F is available, with `s[l] < a.len()` for every lane.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn rows4_avx512(a: &[PairConst], s: &[usize; W]) -> [L; 4] {
+    use std::arch::x86_64::*;
+    const _: () = assert!(std::mem::size_of::<PairConst>() == 32 && std::mem::align_of::<PairConst>() == 8);
+    let at = |l: usize| a.as_ptr().add(s[l]) as *const f64;
+    // r_k = [f_ce c_n c_t lever of pair k | the same of pair k + 4].
+    let row =
+        |k: usize| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(_mm256_loadu_pd(at(k))), _mm256_loadu_pd(at(k + 4)));
+    let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+    // Per 128-bit quarter: [f0 f1 t0 t1 f4 f5 t4 t5] (t: c_t), [n0 n1 l0 l1 n4 n5 l4 l5] (n: c_n,
+    // l: lever), and the same of 2, 3, 6, 7.
+    let (ft01, nl01) = (_mm512_unpacklo_pd(r0, r1), _mm512_unpackhi_pd(r0, r1));
+    let (ft23, nl23) = (_mm512_unpacklo_pd(r2, r3), _mm512_unpackhi_pd(r2, r3));
+    let first = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
+    let second = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+    let lanes = |v: __m512d| L(std::mem::transmute::<__m512d, [f64; W]>(v));
+    [
+        lanes(_mm512_permutex2var_pd(ft01, first, ft23)),
+        lanes(_mm512_permutex2var_pd(nl01, first, nl23)),
+        lanes(_mm512_permutex2var_pd(ft01, second, ft23)),
+        lanes(_mm512_permutex2var_pd(nl01, second, nl23)),
+    ]
+}
+
+/// [`rows4_avx512`] with AVX2: four rows at a time ([`four_rows4_avx2`]).
+/// Callers must run where AVX2 is available, with `s[l] < a.len()` for every lane.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn rows4_avx2(a: &[PairConst], s: &[usize; W]) -> [L; 4] {
+    use std::arch::x86_64::__m256d;
+    let ([f0, n0, t0, l0], [f1, n1, t1, l1]) = (four_rows4_avx2(a, s, 0), four_rows4_avx2(a, s, 4));
+    let lanes = |lo: __m256d, hi: __m256d| L(std::mem::transmute::<[__m256d; 2], [f64; W]>([lo, hi]));
+    [lanes(f0, f1), lanes(n0, n1), lanes(t0, t1), lanes(l0, l1)]
+}
+
+/// f_ce, c_n, c_t and the lever of the pairs `s[h]` to `s[h + 3]`: four 256-bit rows, 4
+/// unpacks and 4 lane permutes (no closures, as [`four_rows_avx2`]).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn four_rows4_avx2(a: &[PairConst], s: &[usize; W], h: usize) -> [std::arch::x86_64::__m256d; 4] {
+    use std::arch::x86_64::*;
+    let p = a.as_ptr();
+    let (r0, r1) = (_mm256_loadu_pd(p.add(s[h]) as *const f64), _mm256_loadu_pd(p.add(s[h + 1]) as *const f64));
+    let (r2, r3) = (_mm256_loadu_pd(p.add(s[h + 2]) as *const f64), _mm256_loadu_pd(p.add(s[h + 3]) as *const f64));
+    // [f0 f1 t0 t1], [n0 n1 l0 l1] of the first two rows; the same of the next two.
+    let (ft01, nl01) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
+    let (ft23, nl23) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
+    [
+        _mm256_permute2f128_pd::<0x20>(ft01, ft23),
+        _mm256_permute2f128_pd::<0x20>(nl01, nl23),
+        _mm256_permute2f128_pd::<0x31>(ft01, ft23),
+        _mm256_permute2f128_pd::<0x31>(nl01, nl23),
+    ]
+}
+
 /// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it
 /// reads nothing and changes nothing).
 #[inline(always)]
@@ -512,8 +580,6 @@ fn prefetch_particle(inp: &PairInputs, j: usize) {
         line(inp.v.as_ptr().wrapping_add(j) as *const i8);
         line(inp.omega.as_ptr().wrapping_add(j) as *const i8);
         line(inp.radius.as_ptr().wrapping_add(j) as *const i8);
-        line(inp.mass.as_ptr().wrapping_add(j) as *const i8);
-        line(inp.inv_inertia.as_ptr().wrapping_add(j) as *const i8);
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = (inp, j);
@@ -541,15 +607,23 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     };
     let of1 = |a: &[f64], s: &[usize; W]| L(each::<VEX>(|l| &a[s[l]]));
     let (r_i, r_j) = (of1(inp.radius, &i), of1(inp.radius, &j));
-    let (f_ce, c_n, c_t, lever) = pair_constants(
-        law.f_ce_per_r,
-        law.beta,
-        law.k_e,
-        law.k_t,
-        (r_i, r_j),
-        (of1(inp.mass, &i), of1(inp.mass, &j)),
-        (of1(inp.inv_inertia, &i), of1(inp.inv_inertia, &j)),
-    );
+    // The pairs' constants: one 256-bit row per pair in the AVX-512 and AVX2 builds.
+    let konst = b.konst;
+    let by_fields = || {
+        let field = |get: fn(&PairConst) -> f64| L(from_fn(|l| get(&konst[idx[l]])));
+        [field(|c| c.f_ce), field(|c| c.c_n), field(|c| c.c_t), field(|c| c.lever)]
+    };
+    debug_assert_eq!(konst.len(), b.pairs.len());
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: HW (VEX) is set only in the AVX-512 (AVX2 or AVX-512) build; every index is
+    // in `konst`, as long as the block's pairs (`pr` above indexed them).
+    let [f_ce, c_n, c_t, lever] = match (HW, VEX) {
+        (true, _) => unsafe { rows4_avx512(konst, idx) },
+        (false, true) => unsafe { rows4_avx2(konst, idx) },
+        _ => by_fields(),
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let [f_ce, c_n, c_t, lever] = by_fields();
     // x, v and ω: one 256-bit load per vector in the AVX-512 and AVX2 builds when every slot
     // is below the last (the rows also read the next vector's x). Not through the closure
     // `of`: a closure does not get `block_avx512`'s (`block_avx2`'s) target features, and
@@ -650,16 +724,7 @@ mod tests {
     impl Columns {
         /// The pass's inputs over these arrays with the law table `laws`, Δt = 0.1 µs.
         fn inputs<'a>(&'a self, laws: &'a [LawConsts]) -> PairInputs<'a> {
-            PairInputs {
-                x: &self.x,
-                v: &self.v,
-                omega: &self.omega,
-                radius: &self.radius,
-                mass: &self.mass,
-                inv_inertia: &self.inv_inertia,
-                laws,
-                dt: 1e-7,
-            }
+            PairInputs { x: &self.x, v: &self.v, omega: &self.omega, radius: &self.radius, laws, dt: 1e-7 }
         }
     }
 
@@ -742,6 +807,7 @@ mod tests {
         let prop = |c: usize| props.iter().map(|p| p[c]).collect::<Vec<_>>();
         let columns =
             Columns { x: col(0), v: col(1), omega: col(2), radius: prop(0), mass: prop(1), inv_inertia: prop(2) };
+        list.set_constants(&columns.radius, &columns.mass, &columns.inv_inertia, &[params]);
         (columns, list, LawConsts::new(&params).expect("tensile"))
     }
 
@@ -962,6 +1028,36 @@ mod tests {
             for (l, &slot) in s.iter().enumerate() {
                 let got = [v.x.0[l], v.y.0[l], v.z.0[l]].map(f64::to_bits);
                 assert_eq!(got, a[slot].to_array().map(f64::to_bits), "{kernel:?}: lane {l}, slot {slot}");
+            }
+        }
+    }
+    /// The transposed rows of the pair constants are each lane's `PairConst`, bit for bit,
+    /// up to the last pair (the rows read nothing past a record).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_constant_rows_are_the_constants() {
+        let mut rng = seeded_rng(10);
+        let n = 40;
+        let mut u = || uniform(&mut rng) - 0.5;
+        let mut konst: Vec<PairConst> =
+            (0..n).map(|_| PairConst { f_ce: u(), c_n: u(), c_t: u(), lever: u() }).collect();
+        konst[5].c_t = f64::NAN;
+        konst[6] = PairConst { f_ce: -0.0, c_n: f64::INFINITY, c_t: f64::MIN_POSITIVE / 4.0, lever: -1.0 };
+        let slot_sets = [[0, 1, 2, 3, 4, 5, 6, 7], [39, 0, 39, 5, 6, 6, 1, 38], [39, 38, 37, 36, 35, 34, 33, 32]];
+        let random: Vec<[usize; W]> = (0..50).map(|_| from_fn(|_| ((u() + 0.5) * n as f64) as usize)).collect();
+        let kernels = [PairKernel::Avx512, PairKernel::Avx2].into_iter().filter(|k| k.available());
+        for (kernel, s) in kernels.flat_map(|k| slot_sets.iter().chain(&random).map(move |s| (k, s))) {
+            // SAFETY: the CPU has the kernel's instructions (filtered above); every slot is below n.
+            let lanes = unsafe {
+                match kernel {
+                    PairKernel::Avx512 => rows4_avx512(&konst, s),
+                    _ => rows4_avx2(&konst, s),
+                }
+            };
+            for (l, &k) in s.iter().enumerate() {
+                let got = lanes.map(|v| v.0[l].to_bits());
+                let c = konst[k];
+                assert_eq!(got, [c.f_ce, c.c_n, c.c_t, c.lever].map(f64::to_bits), "{kernel:?}: lane {l}, pair {k}");
             }
         }
     }

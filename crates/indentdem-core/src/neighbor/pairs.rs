@@ -16,7 +16,8 @@
 //! does not write it (see `World::step_then`); `forces_unknown` says when it lacks the
 //! last step's forces.
 
-use crate::contact::ContactHistory;
+use crate::contact::{ContactHistory, PairConst};
+use crate::materials::ContactParams;
 use crate::math::Vec3;
 use rayon::prelude::*;
 
@@ -170,6 +171,10 @@ impl Spills {
 pub struct PairList {
     /// Pairs sorted by (i, j).
     pub pairs: Vec<Pair>,
+    /// Constants of each pair, `konst[k]` for `pairs[k]` (f_ce, dashpots, rolling lever: they
+    /// depend only on the two particles and the parameters), set by
+    /// [`PairList::set_constants`] when the list is built; 32 bytes per pair.
+    pub konst: Vec<PairConst>,
     /// `fwd_start[i]..fwd_start[i+1]`: pairs whose first particle is i.
     pub fwd_start: Vec<u32>,
     /// Force of each pair with a contact record on its first particle in the last step that
@@ -203,6 +208,7 @@ impl PairList {
         let spills = vec![Spills::default(); n.div_ceil(block)];
         PairList {
             pairs: vec![Pair::default(); total],
+            konst: Vec::new(),
             fwd_start,
             force: vec![Vec3::ZERO; total],
             forces_unknown: false,
@@ -240,6 +246,23 @@ impl PairList {
                 fill(i, &mut group[(starts[i] - base) as usize..(starts[i + 1] - base) as usize]);
             }
         });
+    }
+
+    /// Set [`PairList::konst`] for the filled pairs from the particles' radii [m], masses [kg]
+    /// and inverse moments of inertia [1/(kg·m²)] (slot order) and the parameter sets by
+    /// [`Pair::params`]: the scalar law's [`PairConst::of_pair`], so the pair pass has the
+    /// scalar law's bits.
+    pub fn set_constants(&mut self, radius: &[f64], mass: &[f64], inv_inertia: &[f64], params: &[ContactParams]) {
+        self.konst = self
+            .pairs
+            .par_iter()
+            .with_min_len(4096)
+            .map(|pr| {
+                let (i, j) = (pr.i as usize, pr.j as usize);
+                let of = |a: &[f64]| (a[i], a[j]);
+                PairConst::of_pair(&params[pr.params as usize], of(radius), of(mass), of(inv_inertia))
+            })
+            .collect();
     }
 
     /// Number of particles the list was built for.
