@@ -264,6 +264,7 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
                     prefetch_particle(inp, ahead.j as usize);
                 }
             }
+            prefetch_streams(b, k0);
             // SAFETY: HW is set only in the AVX-512 build; k0 + 8 <= len, n < 8.
             n = unsafe { pick8_avx512(b.pairs, k0, x, inp.radius, b.reach, &mut picked, n) };
             if n >= W {
@@ -562,6 +563,39 @@ unsafe fn four_rows4_avx2(a: &[PairConst], s: &[usize; W], h: usize) -> [std::ar
         _mm256_permute2f128_pd::<0x31>(ft01, ft23),
         _mm256_permute2f128_pd::<0x31>(nl01, nl23),
     ]
+}
+
+/// How many pairs ahead of the AVX-512 pick [`prefetch_streams`] asks for the pair records
+/// and the pairs' constants.
+const STREAM_AHEAD: (usize, usize) = (48, 24);
+
+/// Ask for the cache lines of the pair records (48 B each) and the pairs' constants (32 B)
+/// of eight pairs [`STREAM_AHEAD`] places ahead of pair `k0` (a hint: it reads nothing and
+/// changes nothing). Both arrays are read in order, so the hardware prefetchers should
+/// fetch them, yet the pass stalled on their loads: on the 29 000 bed, with the AVX-512
+/// pick, the step took 0.944x and 0.949x the time with this hint (`benches/ab_steps.sh`, 10
+/// and 12 rounds; 0.961x with the builds' order swapped), and 0.982x when only the
+/// constants were asked for; 96 and 48 places ahead measured the same as 48 and 24.
+#[inline(always)]
+fn prefetch_streams(b: &Block, k0: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let (pairs, konst) = (
+            b.pairs.as_ptr().wrapping_add(k0 + STREAM_AHEAD.0) as *const i8,
+            b.konst.as_ptr().wrapping_add(k0 + STREAM_AHEAD.1) as *const i8,
+        );
+        // SAFETY: a prefetch never faults and never reads into the program; the addresses
+        // are formed without dereferencing (wrapping_add).
+        for line in 0..W * std::mem::size_of::<Pair>() / 64 {
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(pairs.wrapping_add(64 * line)) };
+        }
+        for line in 0..W * std::mem::size_of::<PairConst>() / 64 {
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(konst.wrapping_add(64 * line)) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (b, k0);
 }
 
 /// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it
