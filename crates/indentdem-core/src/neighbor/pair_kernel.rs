@@ -99,8 +99,11 @@ pub struct PairInputs<'a> {
 /// particle): the prefetch makes the pair pass 0.92x as long at 10^5 particles, 0.89x at
 /// 3·10^5 and 0.93x at 10^6, where the particle data no longer stay in the caches from one
 /// step to the next, but 1.03-1.04x as long at 10^4 and on the 29 000 bed, where they do
-/// and the extra instructions only cost.
-pub const PREFETCH_FROM: usize = 1 << 16;
+/// and the extra instructions only cost. Since the pass reads the pairs' constants instead
+/// of masses and inertias and prefetches its streams ([`prefetch_streams`]), the prefetch
+/// makes the step on the 29 000 bed 0.957x and 0.966x as long (10 and 12 rounds; 0.943x
+/// with the builds' order swapped, 12 rounds), so it starts at 2^14; 10^4 was not remeasured.
+pub const PREFETCH_FROM: usize = 1 << 14;
 
 /// How many pairs ahead of the pick the prefetch reads (8, 12 and 16 measured the same
 /// at 3·10^5 particles; 24 was 1.02x and 48 1.06x as long as 12).
