@@ -102,7 +102,8 @@ pub struct PairInputs<'a> {
 /// and the extra instructions only cost. Since the pass reads the pairs' constants instead
 /// of masses and inertias and prefetches its streams ([`prefetch_streams`]), the prefetch
 /// makes the step on the 29 000 bed 0.957x and 0.966x as long (10 and 12 rounds; 0.943x
-/// with the builds' order swapped, 12 rounds), so it starts at 2^14; 10^4 was not remeasured.
+/// with the builds' order swapped, 12 rounds), and 0.919x and 0.952x with AVX2 (10 rounds
+/// each, the order swapped in the second), so it starts at 2^14; 10^4 was not remeasured.
 pub const PREFETCH_FROM: usize = 1 << 14;
 
 /// How many pairs ahead of the pick the prefetch reads (8, 12 and 16 measured the same
@@ -652,8 +653,10 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     };
     debug_assert_eq!(konst.len(), b.pairs.len());
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: HW (VEX) is set only in the AVX-512 (AVX2 or AVX-512) build; every index is
-    // in `konst`, as long as the block's pairs (`pr` above indexed them).
+    // SAFETY: HW (VEX) is set only in the AVX-512 (AVX2 or AVX-512) build. Every index is
+    // below the block's pair count (`pr` above indexed the pairs with them), which is the
+    // length of `konst`: `evaluate_pairs` checks that the list's two arrays are as long and
+    // cuts them into blocks alike.
     let [f_ce, c_n, c_t, lever] = match (HW, VEX) {
         (true, _) => unsafe { rows4_avx512(konst, idx) },
         (false, true) => unsafe { rows4_avx2(konst, idx) },
