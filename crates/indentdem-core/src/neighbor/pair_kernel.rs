@@ -485,27 +485,31 @@ unsafe fn rows3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
 #[inline(always)]
 unsafe fn rows3_avx2(a: &[Vec3], s: &[usize; W]) -> V3 {
     use std::arch::x86_64::__m256d;
-    let ([x0, y0, z0], [x1, y1, z1]) = (four_rows_avx2(a, s, 0), four_rows_avx2(a, s, 4));
+    let ([x0, y0, z0, _], [x1, y1, z1, _]) = (four_rows_avx2(a, s, 0), four_rows_avx2(a, s, 4));
     let lanes = |lo: __m256d, hi: __m256d| L(std::mem::transmute::<[__m256d; 2], [f64; W]>([lo, hi]));
     V3 { x: lanes(x0, x1), y: lanes(y0, y1), z: lanes(z0, z1) }
 }
 
-/// x, y and z of `a[s[h]]` to `a[s[h + 3]]`: four 256-bit rows, 4 unpacks and 3 lane
-/// permutes (no closures: they would not get the caller's target features).
+/// The first four numbers of `a[s[h]]` to `a[s[h + 3]]` as four vectors (number k of the four
+/// elements in vector k): four 256-bit rows, 4 unpacks and 4 lane permutes (no closures: they
+/// would not get the caller's target features). For `Vec3` the fourth is the next vector's
+/// x and unused. Callers must have 32 readable bytes at each `a[s[l]]`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn four_rows_avx2(a: &[Vec3], s: &[usize; W], h: usize) -> [std::arch::x86_64::__m256d; 3] {
+unsafe fn four_rows_avx2<T>(a: &[T], s: &[usize; W], h: usize) -> [std::arch::x86_64::__m256d; 4] {
     use std::arch::x86_64::*;
     let p = a.as_ptr();
     let (r0, r1) = (_mm256_loadu_pd(p.add(s[h]) as *const f64), _mm256_loadu_pd(p.add(s[h + 1]) as *const f64));
     let (r2, r3) = (_mm256_loadu_pd(p.add(s[h + 2]) as *const f64), _mm256_loadu_pd(p.add(s[h + 3]) as *const f64));
-    // [x0 x1 z0 z1], [y0 y1 · ·] of the first two rows; the same of the next two.
-    let (xz01, y01) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
-    let (xz23, y23) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
+    // [a0 a1 c0 c1], [b0 b1 d0 d1] of the first two rows (a, b, c, d: the four numbers); the
+    // same of the next two.
+    let (ac01, bd01) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
+    let (ac23, bd23) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
     [
-        _mm256_permute2f128_pd::<0x20>(xz01, xz23),
-        _mm256_permute2f128_pd::<0x20>(y01, y23),
-        _mm256_permute2f128_pd::<0x31>(xz01, xz23),
+        _mm256_permute2f128_pd::<0x20>(ac01, ac23),
+        _mm256_permute2f128_pd::<0x20>(bd01, bd23),
+        _mm256_permute2f128_pd::<0x31>(ac01, ac23),
+        _mm256_permute2f128_pd::<0x31>(bd01, bd23),
     ]
 }
 
@@ -538,35 +542,15 @@ unsafe fn rows4_avx512(a: &[PairConst], s: &[usize; W]) -> [L; 4] {
     ]
 }
 
-/// [`rows4_avx512`] with AVX2: four rows at a time ([`four_rows4_avx2`]).
+/// [`rows4_avx512`] with AVX2: four rows at a time ([`four_rows_avx2`]).
 /// Callers must run where AVX2 is available, with `s[l] < a.len()` for every lane.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn rows4_avx2(a: &[PairConst], s: &[usize; W]) -> [L; 4] {
     use std::arch::x86_64::__m256d;
-    let ([f0, n0, t0, l0], [f1, n1, t1, l1]) = (four_rows4_avx2(a, s, 0), four_rows4_avx2(a, s, 4));
+    let ([f0, n0, t0, l0], [f1, n1, t1, l1]) = (four_rows_avx2(a, s, 0), four_rows_avx2(a, s, 4));
     let lanes = |lo: __m256d, hi: __m256d| L(std::mem::transmute::<[__m256d; 2], [f64; W]>([lo, hi]));
     [lanes(f0, f1), lanes(n0, n1), lanes(t0, t1), lanes(l0, l1)]
-}
-
-/// f_ce, c_n, c_t and the lever of the pairs `s[h]` to `s[h + 3]`: four 256-bit rows, 4
-/// unpacks and 4 lane permutes (no closures, as [`four_rows_avx2`]).
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn four_rows4_avx2(a: &[PairConst], s: &[usize; W], h: usize) -> [std::arch::x86_64::__m256d; 4] {
-    use std::arch::x86_64::*;
-    let p = a.as_ptr();
-    let (r0, r1) = (_mm256_loadu_pd(p.add(s[h]) as *const f64), _mm256_loadu_pd(p.add(s[h + 1]) as *const f64));
-    let (r2, r3) = (_mm256_loadu_pd(p.add(s[h + 2]) as *const f64), _mm256_loadu_pd(p.add(s[h + 3]) as *const f64));
-    // [f0 f1 t0 t1], [n0 n1 l0 l1] of the first two rows; the same of the next two.
-    let (ft01, nl01) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
-    let (ft23, nl23) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
-    [
-        _mm256_permute2f128_pd::<0x20>(ft01, ft23),
-        _mm256_permute2f128_pd::<0x20>(nl01, nl23),
-        _mm256_permute2f128_pd::<0x31>(ft01, ft23),
-        _mm256_permute2f128_pd::<0x31>(nl01, nl23),
-    ]
 }
 
 /// How many pairs ahead of the AVX-512 pick [`prefetch_streams`] asks for the pair records
