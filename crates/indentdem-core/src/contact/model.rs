@@ -11,7 +11,10 @@ use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// Per-contact history: created on first touch, deleted on detachment, checkpointed.
+/// `repr(C)`: the pair pass reads δ_max and the spring's x, y, z as one 256-bit row
+/// (`neighbor::pair_kernel`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[repr(C)]
 pub struct ContactHistory {
     /// Largest overlap reached, δ_max [m].
     pub delta_max: f64,

@@ -16,7 +16,7 @@
 use super::pairs::{Pair, PairList, Spill, Spills};
 use crate::contact::batch::{evaluate_lanes, LawConsts, PairLanes};
 use crate::contact::lanes::{L, M, V3, W};
-use crate::contact::PairConst;
+use crate::contact::{ContactHistory, PairConst};
 use crate::math::Vec3;
 use std::array::from_fn;
 
@@ -106,8 +106,9 @@ pub struct PairInputs<'a> {
 /// each, the order swapped in the second), so it starts at 2^14; 10^4 was not remeasured.
 pub const PREFETCH_FROM: usize = 1 << 14;
 
-/// How many pairs ahead of the pick the prefetch reads (8, 12 and 16 measured the same
-/// at 3·10^5 particles; 24 was 1.02x and 48 1.06x as long as 12).
+/// How many candidates ahead of the batch the prefetch reads (8, 12 and 16 pairs of the
+/// list ahead of the pick measured the same at 3·10^5 particles, when the pick and the
+/// batches ran in one loop; 24 was 1.02x and 48 1.06x as long as 12).
 pub const PREFETCH_AHEAD: usize = 16;
 
 /// Evaluate every pair of `list` with `kernel` (which must be [`PairKernel::available`]).
@@ -118,8 +119,9 @@ pub const PREFETCH_AHEAD: usize = 16;
 /// per contact and the array's memory traffic: 0.95–1.005x the step time side by side on
 /// the 29 000 bed (within the noise of a sitting), 0.97x at 10^6 particles.
 ///
-/// `prefetch`: the pick also prefetches the particle data of the pair [`PREFETCH_AHEAD`]
-/// places ahead (worth it from [`PREFETCH_FROM`] particles on); this changes no bit.
+/// `prefetch`: the batches also prefetch the constants and the second particle's data of
+/// the candidate [`PREFETCH_AHEAD`] places ahead (worth it from [`PREFETCH_FROM`] particles
+/// on); this changes no bit.
 ///
 /// `reach`: [`super::pairs::reach`] of the largest squared displacement of any particle
 /// since the list was built (+∞ when unknown). The pick skips, without reading their
@@ -246,49 +248,71 @@ unsafe fn block_avx2<const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
     block::<false, true, PREFETCH>(b, inp)
 }
 
+/// How many pairs the pass picks before it evaluates the picked ones (see [`block`]).
+const SEGMENT: usize = 256;
+
 /// `HW`: the AVX-512 compilation (its pick); `VEX`: the AVX2 or AVX-512 compilation (how
 /// the batch reads its inputs, see [`each`]).
+///
+/// The pairs are taken [`SEGMENT`] at a time: first the segment's candidates are picked
+/// (their indices appended to those left over from the last segment), then they are
+/// evaluated eight at a time, and what is left (fewer than eight) waits for the next
+/// segment. So the batches hold the same consecutive candidates as a pick that evaluated
+/// every eighth at once, and each loop stays short.
 #[inline(always)]
 fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
     b.f.fill(Vec3::ZERO);
     b.t.fill(Vec3::ZERO);
     b.spills.list.clear();
-    let x = inp.x;
-    let mut idx = [0usize; W];
+    // Fewer than W left over, at most SEGMENT picked, and room for the AVX-512 pick's
+    // store of eight.
+    let mut picked = [0u32; SEGMENT + 2 * W];
     let mut n = 0;
-    let mut k0 = 0;
+    let len = b.pairs.len();
+    for k0 in (0..len).step_by(SEGMENT) {
+        n = pick::<HW>(b, inp, k0, (k0 + SEGMENT).min(len), &mut picked, n);
+        let full = n - n % W;
+        for c in (0..full).step_by(W) {
+            if PREFETCH {
+                for &k in picked[..full].iter().skip(c + PREFETCH_AHEAD).take(W) {
+                    prefetch_pair(b, inp, k as usize);
+                }
+            }
+            let idx: [usize; W] = from_fn(|l| picked[c + l] as usize);
+            batch::<HW, VEX>(b, inp, &idx, W);
+        }
+        picked.copy_within(full..n, 0);
+        n -= full;
+    }
+    if n > 0 {
+        // Padding lanes repeat a real pair; they are not written back.
+        let idx: [usize; W] = from_fn(|l| picked[if l < n { l } else { 0 }] as usize);
+        batch::<HW, VEX>(b, inp, &idx, n);
+    }
+}
+
+/// Append to `picked[n..]` the block's candidates among pairs `k0..k1` (pairs with a record,
+/// and pairs without one whose spheres touch: the law's creation rule; the others are
+/// untouched and skipped) and return the new count. `picked` must have room for
+/// `k1 − k0 + 8` more.
+#[inline(always)]
+fn pick<const HW: bool>(b: &Block, inp: &PairInputs, k0: usize, k1: usize, picked: &mut [u32], mut n: usize) -> usize {
+    assert!(n + (k1 - k0) + W <= picked.len() && k1 <= b.pairs.len() && k1 <= u32::MAX as usize);
+    let x = inp.x;
+    let mut k = k0;
     #[cfg(target_arch = "x86_64")]
     if HW {
         // Eight pairs at a time (the same test, lane by lane); the scalar loop below
-        // picks the last len % 8.
-        let mut picked = [0usize; 2 * W];
-        while k0 + W <= b.pairs.len() {
-            if PREFETCH {
-                for ahead in b.pairs.iter().skip(k0 + PREFETCH_AHEAD).take(W) {
-                    prefetch_particle(inp, ahead.j as usize);
-                }
-            }
-            prefetch_streams(b, k0);
-            // SAFETY: HW is set only in the AVX-512 build; k0 + 8 <= len, n < 8.
-            n = unsafe { pick8_avx512(b.pairs, k0, x, inp.radius, b.reach, &mut picked, n) };
-            if n >= W {
-                let first: &[usize; W] = picked[..W].try_into().expect("8 lanes");
-                batch::<HW, VEX>(b, inp, first, W);
-                picked.copy_within(W.., 0);
-                n -= W;
-            }
-            k0 += W;
+        // picks the last (k1 − k0) % 8.
+        while k + W <= k1 {
+            prefetch_streams(b, k);
+            // SAFETY: HW is set only in the AVX-512 build; k + 8 <= len, and picked has
+            // room for eight more (asserted above).
+            n = unsafe { pick8_avx512(b.pairs, k, x, inp.radius, b.reach, picked, n) };
+            k += W;
         }
-        idx[..n].copy_from_slice(&picked[..n]);
     }
-    for k in k0..b.pairs.len() {
-        // Branch-free pick: pairs with a record, and pairs without one whose spheres touch
-        // (the law's creation rule; the others are untouched and skipped).
-        if PREFETCH {
-            if let Some(ahead) = b.pairs.get(k + PREFETCH_AHEAD) {
-                prefetch_particle(inp, ahead.j as usize);
-            }
-        }
+    for k in k..k1 {
         let pr = &b.pairs[k];
         if !pr.active && pr.gap_bound as f64 > b.reach {
             continue; // cannot touch (see `pairs::reach`)
@@ -296,21 +320,12 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
         let (i, j) = (pr.i as usize, pr.j as usize);
         let sum = inp.radius[i] + inp.radius[j];
         let d2 = x[i].distance_squared(x[j]);
-        idx[n] = k;
+        picked[n] = k as u32;
         #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the law's test, NaN included
         let pick = pr.active | !(d2 > sum * sum);
-        n += usize::from(pick);
-        if n == W {
-            batch::<HW, VEX>(b, inp, &idx, W);
-            n = 0;
-        }
+        n += usize::from(pick); // branch-free
     }
-    if n > 0 {
-        for l in n..W {
-            idx[l] = idx[0]; // padding lanes repeat a real pair; they are not written back
-        }
-        batch::<HW, VEX>(b, inp, &idx, n);
-    }
+    n
 }
 
 /// The pick of pairs `k0..k0 + 8` by AVX-512: appends the picked pair indices, in order,
@@ -342,12 +357,12 @@ unsafe fn pick8_avx512(
     x: &[Vec3],
     radius: &[f64],
     reach: f64,
-    picked: &mut [usize; 2 * W],
+    picked: &mut [u32],
     n: usize,
 ) -> usize {
     use std::arch::x86_64::*;
     use std::mem::{offset_of, size_of};
-    assert!(k0 + W <= pairs.len() && n < W);
+    assert!(k0 + W <= pairs.len() && n + W <= picked.len());
     const S: usize = size_of::<Pair>();
     let chunk = &pairs[k0..k0 + W];
     // The eight pairs' 64-bit words at `offset` (Pair is repr(C)), each by its own load.
@@ -369,10 +384,12 @@ unsafe fn pick8_avx512(
     let active = _mm512_test_epi64_mask(meta, _mm512_set1_epi64(0xff << (8 * ACTIVE_BYTE)));
     let gap = _mm512_cvtps_pd(_mm256_castsi256_ps(_mm512_cvtepi64_epi32(meta)));
     let far = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(gap, _mm512_set1_pd(reach));
-    let ks = _mm512_add_epi64(_mm512_set1_epi64(k0 as i64), _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0));
+    // The pair indices as 32-bit lanes (the caller keeps them below 2^32).
+    let ks = _mm256_add_epi32(_mm256_set1_epi32(k0 as i32), _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0));
+    let out = picked.as_mut_ptr().add(n) as *mut __m256i;
     if active | far == 0xff {
         // No pair needs the distance: the pick is the records.
-        _mm512_storeu_si512(picked.as_mut_ptr().add(n) as *mut _, _mm512_maskz_compress_epi64(active, ks));
+        _mm256_storeu_si256(out, _mm256_maskz_compress_epi32(active, ks));
         return n + active.count_ones() as usize;
     }
     // SAFETY (get_unchecked): every slot was checked above.
@@ -397,11 +414,19 @@ unsafe fn pick8_avx512(
     let sum = _mm512_add_pd(lanes(ri), lanes(rj));
     let apart = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d2, _mm512_mul_pd(sum, sum));
     let pick = !apart | active;
-    _mm512_storeu_si512(picked.as_mut_ptr().add(n) as *mut _, _mm512_maskz_compress_epi64(pick, ks));
+    _mm256_storeu_si256(out, _mm256_maskz_compress_epi32(pick, ks));
     n + pick.count_ones() as usize
 }
 
 const _: () = assert!(std::mem::offset_of!(Pair, j) == std::mem::offset_of!(Pair, i) + 4);
+// The rows of four f64 that `rows4_avx512` and `rows4_avx2` read: a pair's constants, and
+// its history at the end of the record.
+const _: () = assert!(std::mem::size_of::<PairConst>() == 32 && std::mem::align_of::<PairConst>() == 8);
+const _: () = assert!(
+    std::mem::size_of::<ContactHistory>() == 32
+        && std::mem::offset_of!(ContactHistory, spring) == 8
+        && std::mem::offset_of!(Pair, hist) + 32 == std::mem::size_of::<Pair>()
+);
 /// Byte of `active` in the 64-bit word that starts at `gap_bound` (read by the AVX-512 pick).
 const ACTIVE_BYTE: usize = std::mem::offset_of!(Pair, active) - std::mem::offset_of!(Pair, gap_bound);
 const _: () = assert!(ACTIVE_BYTE >= 4 && ACTIVE_BYTE < 8, "gap_bound and active in one 64-bit word");
@@ -410,7 +435,6 @@ const _: () = assert!(
         && std::mem::offset_of!(Pair, hist) == std::mem::offset_of!(Pair, gap_bound) + 8,
     "that word is gap_bound, params, active and pad: no padding in it"
 );
-const _: () = assert!(std::mem::size_of::<usize>() == 8, "the AVX-512 pick stores indices as 64-bit lanes");
 
 /// `*at(l)` for each lane. With `VEX` (code compiled for AVX2 or AVX-512) by plain
 /// scalar loads in `asm!`, two lanes per `vmovsd` + `vmovhpd`: the compiler cannot merge
@@ -485,22 +509,23 @@ unsafe fn rows3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
 #[inline(always)]
 unsafe fn rows3_avx2(a: &[Vec3], s: &[usize; W]) -> V3 {
     use std::arch::x86_64::__m256d;
-    let ([x0, y0, z0, _], [x1, y1, z1, _]) = (four_rows_avx2(a, s, 0), four_rows_avx2(a, s, 4));
+    let ([x0, y0, z0, _], [x1, y1, z1, _]) = (four_rows_avx2(a, s, 0, 0), four_rows_avx2(a, s, 0, 4));
     let lanes = |lo: __m256d, hi: __m256d| L(std::mem::transmute::<[__m256d; 2], [f64; W]>([lo, hi]));
     V3 { x: lanes(x0, x1), y: lanes(y0, y1), z: lanes(z0, z1) }
 }
 
-/// The first four numbers of `a[s[h]]` to `a[s[h + 3]]` as four vectors (number k of the four
-/// elements in vector k): four 256-bit rows, 4 unpacks and 4 lane permutes (no closures: they
-/// would not get the caller's target features). For `Vec3` the fourth is the next vector's
-/// x and unused. Callers must have 32 readable bytes at each `a[s[l]]`.
+/// The four numbers `offset` bytes into `a[s[h]]` to `a[s[h + 3]]` as four vectors (number k
+/// of the four elements in vector k): four 256-bit rows, 4 unpacks and 4 lane permutes (no
+/// closures: they would not get the caller's target features). For `Vec3` the fourth is the
+/// next vector's x and unused. Callers must have 32 readable bytes at `offset` into each
+/// `a[s[l]]`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn four_rows_avx2<T>(a: &[T], s: &[usize; W], h: usize) -> [std::arch::x86_64::__m256d; 4] {
+unsafe fn four_rows_avx2<T>(a: &[T], s: &[usize; W], offset: usize, h: usize) -> [std::arch::x86_64::__m256d; 4] {
     use std::arch::x86_64::*;
-    let p = a.as_ptr();
-    let (r0, r1) = (_mm256_loadu_pd(p.add(s[h]) as *const f64), _mm256_loadu_pd(p.add(s[h + 1]) as *const f64));
-    let (r2, r3) = (_mm256_loadu_pd(p.add(s[h + 2]) as *const f64), _mm256_loadu_pd(p.add(s[h + 3]) as *const f64));
+    let at = |l: usize| (a.as_ptr().add(s[l]) as *const u8).add(offset) as *const f64;
+    let (r0, r1) = (_mm256_loadu_pd(at(h)), _mm256_loadu_pd(at(h + 1)));
+    let (r2, r3) = (_mm256_loadu_pd(at(h + 2)), _mm256_loadu_pd(at(h + 3)));
     // [a0 a1 c0 c1], [b0 b1 d0 d1] of the first two rows (a, b, c, d: the four numbers); the
     // same of the next two.
     let (ac01, bd01) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
@@ -513,17 +538,21 @@ unsafe fn four_rows_avx2<T>(a: &[T], s: &[usize; W], h: usize) -> [std::arch::x8
     ]
 }
 
-/// f_ce, c_n, c_t and the lever of the pairs `s` as lanes: one 256-bit load per pair (its
-/// [`PairConst`], `repr(C)`) and a transpose of the eight rows (4 inserts, 4 unpacks and 4
-/// permutes), as [`rows3_avx512`] with the fourth number used.
-/// Callers must run where AVX-512F is available, with `s[l] < a.len()` for every lane.
+/// The four `f64` that start `offset` bytes into `a[s[l]]`, as four lanes: one 256-bit load
+/// per element and a transpose of the eight rows (4 inserts, 4 unpacks and 4 permutes), as
+/// [`rows3_avx512`] with the fourth number used. Reads the pairs' constants (a
+/// [`PairConst`], `repr(C)`: f_ce, c_n, c_t, lever) and their histories (a
+/// [`ContactHistory`], `repr(C)`: δ_max, spring x, y, z).
+/// Callers must run where AVX-512F is available, with `s[l] < a.len()` for every lane and
+/// the four numbers inside the element.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn rows4_avx512(a: &[PairConst], s: &[usize; W]) -> [L; 4] {
+unsafe fn rows4_avx512<T>(a: &[T], s: &[usize; W], offset: usize) -> [L; 4] {
     use std::arch::x86_64::*;
-    const _: () = assert!(std::mem::size_of::<PairConst>() == 32 && std::mem::align_of::<PairConst>() == 8);
-    let at = |l: usize| a.as_ptr().add(s[l]) as *const f64;
-    // r_k = [f_ce c_n c_t lever of pair k | the same of pair k + 4].
+    debug_assert!(offset + 32 <= std::mem::size_of::<T>());
+    let at = |l: usize| (a.as_ptr().add(s[l]) as *const u8).add(offset) as *const f64;
+    // r_k = [the four numbers of element k | those of element k + 4]; below, for the
+    // constants, f: f_ce, n: c_n, t: c_t, l: lever.
     let row =
         |k: usize| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(_mm256_loadu_pd(at(k))), _mm256_loadu_pd(at(k + 4)));
     let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
@@ -543,12 +572,14 @@ unsafe fn rows4_avx512(a: &[PairConst], s: &[usize; W]) -> [L; 4] {
 }
 
 /// [`rows4_avx512`] with AVX2: four rows at a time ([`four_rows_avx2`]).
-/// Callers must run where AVX2 is available, with `s[l] < a.len()` for every lane.
+/// Callers must run where AVX2 is available, with `s[l] < a.len()` for every lane and the
+/// four numbers inside the element.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn rows4_avx2(a: &[PairConst], s: &[usize; W]) -> [L; 4] {
+unsafe fn rows4_avx2<T>(a: &[T], s: &[usize; W], offset: usize) -> [L; 4] {
     use std::arch::x86_64::__m256d;
-    let ([f0, n0, t0, l0], [f1, n1, t1, l1]) = (four_rows_avx2(a, s, 0), four_rows_avx2(a, s, 4));
+    debug_assert!(offset + 32 <= std::mem::size_of::<T>());
+    let ([f0, n0, t0, l0], [f1, n1, t1, l1]) = (four_rows_avx2(a, s, offset, 0), four_rows_avx2(a, s, offset, 4));
     let lanes = |lo: __m256d, hi: __m256d| L(std::mem::transmute::<[__m256d; 2], [f64; W]>([lo, hi]));
     [lanes(f0, f1), lanes(n0, n1), lanes(t0, t1), lanes(l0, l1)]
 }
@@ -586,10 +617,11 @@ fn prefetch_streams(b: &Block, k0: usize) {
     let _ = (b, k0);
 }
 
-/// Ask for the cache lines of slot `j`'s data that the pick and the law read (a hint: it
-/// reads nothing and changes nothing).
+/// Ask for the cache lines that the batch reads of pair `k` of the block and not of its
+/// first particle: the pair's constants and the second particle's position, velocity, ω and
+/// radius (a hint: it reads nothing and changes nothing).
 #[inline(always)]
-fn prefetch_particle(inp: &PairInputs, j: usize) {
+fn prefetch_pair(b: &Block, inp: &PairInputs, k: usize) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
@@ -598,13 +630,15 @@ fn prefetch_particle(inp: &PairInputs, j: usize) {
             // address is formed without dereferencing (wrapping_add).
             unsafe { _mm_prefetch::<_MM_HINT_T0>(p) }
         };
+        let j = b.pairs.get(k).map_or(0, |pr| pr.j as usize);
+        line(b.konst.as_ptr().wrapping_add(k) as *const i8);
         line(inp.x.as_ptr().wrapping_add(j) as *const i8);
         line(inp.v.as_ptr().wrapping_add(j) as *const i8);
         line(inp.omega.as_ptr().wrapping_add(j) as *const i8);
         line(inp.radius.as_ptr().wrapping_add(j) as *const i8);
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = (inp, j);
+    let _ = (b, inp, k);
 }
 
 /// Gather the pairs `idx` into lanes, evaluate, and write back the first `n` lanes.
@@ -642,12 +676,28 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     // length of `konst`: `evaluate_pairs` checks that the list's two arrays are as long and
     // cuts them into blocks alike.
     let [f_ce, c_n, c_t, lever] = match (HW, VEX) {
-        (true, _) => unsafe { rows4_avx512(konst, idx) },
-        (false, true) => unsafe { rows4_avx2(konst, idx) },
+        (true, _) => unsafe { rows4_avx512(konst, idx, 0) },
+        (false, true) => unsafe { rows4_avx2(konst, idx, 0) },
         _ => by_fields(),
     };
     #[cfg(not(target_arch = "x86_64"))]
     let [f_ce, c_n, c_t, lever] = by_fields();
+    // The histories (δ_max, spring): one 256-bit row per pair too, not a gather instruction
+    // per number (which the compiler makes of the field reads in `by_history`).
+    let by_history = || {
+        let field = |get: fn(&ContactHistory) -> f64| L(from_fn(|l| get(&pr[l].hist)));
+        [field(|h| h.delta_max), field(|h| h.spring.x), field(|h| h.spring.y), field(|h| h.spring.z)]
+    };
+    const HIST: usize = std::mem::offset_of!(Pair, hist);
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: as for the constants; every index is in the block's pairs (`pr` above).
+    let [delta_max, spring_x, spring_y, spring_z] = match (HW, VEX) {
+        (true, _) => unsafe { rows4_avx512(b.pairs, idx, HIST) },
+        (false, true) => unsafe { rows4_avx2(b.pairs, idx, HIST) },
+        _ => by_history(),
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let [delta_max, spring_x, spring_y, spring_z] = by_history();
     // x, v and ω: one 256-bit load per vector in the AVX-512 and AVX2 builds when every slot
     // is below the last (the rows also read the next vector's x). Not through the closure
     // `of`: a closure does not get `block_avx512`'s (`block_avx2`'s) target features, and
@@ -679,11 +729,7 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
         vj,
         wi,
         wj,
-        spring: V3 {
-            x: L(from_fn(|l| pr[l].hist.spring.x)),
-            y: L(from_fn(|l| pr[l].hist.spring.y)),
-            z: L(from_fn(|l| pr[l].hist.spring.z)),
-        },
+        spring: V3 { x: spring_x, y: spring_y, z: spring_z },
         ri: r_i,
         rj: r_j,
         k_p: law.k_p,
@@ -697,7 +743,7 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
         c_n,
         c_t,
         lever,
-        delta_max: L(from_fn(|l| pr[l].hist.delta_max)),
+        delta_max,
         active: M::from_bools(from_fn(|l| pr[l].active)),
     };
     let r = evaluate_lanes(&lanes, inp.dt);
@@ -997,12 +1043,12 @@ mod tests {
         let same_picks = |pairs: &[Pair], x: &[Vec3], reach: f64, rule: &dyn Fn(&Pair) -> bool| {
             for k0 in 0..=pairs.len() - W {
                 for n0 in [0, 3, 7] {
-                    let mut picked = [usize::MAX; 2 * W];
+                    let mut picked = [u32::MAX; 2 * W];
                     // SAFETY: the CPU has AVX-512 (checked above).
                     let n1 = unsafe { pick8_avx512(pairs, k0, x, &radius, reach, &mut picked, n0) };
-                    let want: Vec<usize> = (k0..k0 + W).filter(|&k| rule(&pairs[k])).collect();
+                    let want: Vec<u32> = (k0..k0 + W).filter(|&k| rule(&pairs[k])).map(|k| k as u32).collect();
                     assert_eq!(&picked[n0..n1], &want[..], "pairs {k0}..{}, {n0} picked before", k0 + W);
-                    assert!(picked[..n0].iter().all(|&k| k == usize::MAX), "the earlier picks are kept");
+                    assert!(picked[..n0].iter().all(|&k| k == u32::MAX), "the earlier picks are kept");
                 }
             }
         };
@@ -1074,8 +1120,8 @@ mod tests {
             // SAFETY: the CPU has the kernel's instructions (filtered above); every slot is below n.
             let lanes = unsafe {
                 match kernel {
-                    PairKernel::Avx512 => rows4_avx512(&konst, s),
-                    _ => rows4_avx2(&konst, s),
+                    PairKernel::Avx512 => rows4_avx512(&konst, s, 0),
+                    _ => rows4_avx2(&konst, s, 0),
                 }
             };
             for (l, &k) in s.iter().enumerate() {
