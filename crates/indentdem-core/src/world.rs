@@ -640,7 +640,7 @@ impl World {
     /// Active particle contacts as `(tag of i, tag of j, history seen from i)`, in list order.
     pub(crate) fn carried_pair_contacts(&self) -> Vec<CarriedPair> {
         let tag = &self.particles.tag;
-        self.pairs.pairs.iter().filter(|p| p.active).map(|p| (tag[p.i as usize], tag[p.j as usize], p.hist)).collect()
+        self.pairs.contacts().map(|(_, p, &h)| (tag[p.i as usize], tag[p.j as usize], h)).collect()
     }
 
     /// Active particle contacts keyed by (lower id, higher id), the spring seen from the lower
@@ -753,16 +753,16 @@ impl World {
             .collect();
         self.pairs = PairList::with_row_lengths(&lengths);
         drop(lengths);
-        self.pairs.fill_rows(|i, row| {
+        self.pairs.fill_rows(|i, row, row_hist| {
             let mut m = 0;
             merge_row(&near[i], kept_of(i), |j, hist| {
                 let params = mats.pair_index(p.material[i], p.material[j as usize]);
                 let params = u16::try_from(params).expect("MaterialTable holds at most 256 materials");
                 let s = j as usize;
                 let gap_bound = crate::neighbor::pairs::gap_bound(x[i].distance(x[s]), radius[i], radius[s]);
-                let hist_or_new = hist.unwrap_or_default();
                 let active = hist.is_some();
-                row[m] = Pair { i: i as u32, j, gap_bound, params, active, pad: 0, hist: hist_or_new };
+                row[m] = Pair { i: i as u32, j, gap_bound, params, active, pad: 0 };
+                row_hist[m] = hist.unwrap_or_default();
                 m += 1;
             });
             debug_assert_eq!(m, row.len());

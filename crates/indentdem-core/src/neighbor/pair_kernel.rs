@@ -145,22 +145,26 @@ pub fn evaluate_pairs(
     assert!([inp.x, inp.v, inp.omega].iter().all(|a| a.len() == n), "one position, velocity, ω per particle");
     assert!(inp.radius.len() == n, "one radius per particle");
     assert!(list.konst.len() == list.pairs.len(), "the list's constants are set (PairList::set_constants)");
+    assert!(list.hist.len() == list.pairs.len(), "one history per pair");
     let bounds = list.blocks();
     list.forces_unknown = !record;
-    let PairList { pairs, konst, force, spills, .. } = list;
-    let (mut pairs, mut konst, mut force, mut f, mut t) = (&mut pairs[..], &konst[..], &mut force[..], f, t);
+    let PairList { pairs, hist, konst, force, spills, .. } = list;
+    let (mut pairs, mut hist, mut konst, mut force) = (&mut pairs[..], &mut hist[..], &konst[..], &mut force[..]);
+    let (mut f, mut t) = (f, t);
     let mut blocks = Vec::with_capacity(n_blocks);
     for ((lo, hi, len), spills) in bounds.into_iter().zip(spills.iter_mut()) {
         let (p_b, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
+        let (hist_b, hist_rest) = std::mem::take(&mut hist).split_at_mut(len);
         let (konst_b, konst_rest) = konst.split_at(len);
         konst = konst_rest;
         let (force_b, force_rest) = std::mem::take(&mut force).split_at_mut(len);
         let (f_b, f_rest) = std::mem::take(&mut f).split_at_mut(hi - lo);
         let (t_b, t_rest) = std::mem::take(&mut t).split_at_mut(hi - lo);
-        (pairs, force, f, t) = (p_rest, force_rest, f_rest, t_rest);
+        (pairs, hist, force, f, t) = (p_rest, hist_rest, force_rest, f_rest, t_rest);
         blocks.push(Block {
             first: lo,
             pairs: p_b,
+            hist: hist_b,
             konst: konst_b,
             force: force_b,
             record,
@@ -224,6 +228,8 @@ struct Block<'a> {
     /// Slot of the block's first particle.
     first: usize,
     pairs: &'a mut [Pair],
+    /// The pairs' histories (`PairList::hist`).
+    hist: &'a mut [ContactHistory],
     /// The pairs' constants (`PairList::konst`).
     konst: &'a [PairConst],
     force: &'a mut [Vec3],
@@ -336,12 +342,15 @@ fn pick<const HW: bool>(b: &Block, inp: &PairInputs, k0: usize, k1: usize, picke
 /// and the particles are not read. Panics, as the scalar pick's indexing does, when a slot
 /// is out of `x` or `radius`.
 ///
-/// Positions are read by one 256-bit load each and a transpose ([`rows3_avx512`]; by scalar
-/// loads, [`each`], when a slot is the last particle's), radii by scalar loads, and the
-/// pairs' fields by one 64-bit load per pair, not by the AVX-512 gather instruction: on the
-/// Skylake-SP machine measured, the pair pass without these gathers and those of the
-/// batch's particle data ([`batch`]) took 0.75x the time (`benches/ab_steps.sh`, 10 rounds
-/// on the 29 000 bed), the same bits.
+/// The eight records are read as two 512-bit vectors, and the pairs that need the distance
+/// (no record, gap bound within the reach) are tested one by one with the scalar pick's
+/// operations. On the 29 000 bed a third of the chunks have such a pair, 1.2 on average;
+/// testing those alone instead of all eight by vectors (a 256-bit row and a transpose per
+/// position, radii by scalar loads) made the step 0.962x and 0.969x as long side by side
+/// (`benches/ab_steps.sh`, 12 rounds each way; normalised by step 7: 0.949x), the same bits.
+/// No AVX-512 gather instruction: on the Skylake-SP machine measured, the pair pass without
+/// the gathers of the pick and of the batch's particle data ([`batch`]) took 0.75x the time
+/// (10 rounds), the same bits.
 ///
 /// It has no `#[target_feature]` of its own (Rust refuses `#[inline(always)]` with one) so
 /// that it is inlined into `block_avx512`, whose AVX-512 its intrinsics then use: as a
@@ -361,26 +370,19 @@ unsafe fn pick8_avx512(
     n: usize,
 ) -> usize {
     use std::arch::x86_64::*;
-    use std::mem::{offset_of, size_of};
     assert!(k0 + W <= pairs.len() && n + W <= picked.len());
-    const S: usize = size_of::<Pair>();
-    let chunk = &pairs[k0..k0 + W];
-    // The eight pairs' 64-bit words at `offset` (Pair is repr(C)), each by its own load.
-    let words = |offset: usize| -> [u64; W] {
-        let at = (chunk.as_ptr() as *const u8).add(offset);
-        from_fn(|l| std::ptr::read_unaligned(at.add(l * S) as *const u64))
-    };
-    let vector = |w: [u64; W]| _mm512_loadu_si512(w.as_ptr() as *const _);
-    // i and j are adjacent: one word holds both, i in the low half.
-    let ij = words(offset_of!(Pair, i));
-    let (iv, jv) = (ij.map(|w| w & 0xffff_ffff), ij.map(|w| w >> 32));
-    let (i, j) = (vector(iv), vector(jv));
+    // The eight records (16 bytes each, repr(C)) in two 512-bit loads: qword 2l is pair l's
+    // (i, j) word, i in the low half, and qword 2l + 1 its (gap_bound, params, active, pad).
+    let at = pairs.as_ptr().add(k0) as *const __m512i;
+    let (lo, hi) = (_mm512_loadu_si512(at as *const _), _mm512_loadu_si512(at.add(1) as *const _));
+    let ij = _mm512_permutex2var_epi64(lo, _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0), hi);
+    let meta = _mm512_permutex2var_epi64(lo, _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1), hi);
+    let (i, j) = (_mm512_and_si512(ij, _mm512_set1_epi64(0xffff_ffff)), _mm512_srli_epi64::<32>(ij));
     // The loads below read x[i], x[j], radius[i], radius[j]: every slot must be in both.
     let len = _mm512_set1_epi64(x.len().min(radius.len()) as i64);
     let outside = _mm512_cmpge_epu64_mask(i, len) | _mm512_cmpge_epu64_mask(j, len);
     assert!(outside == 0, "pairs {k0}..{}: a slot is out of the {} particles", k0 + W, x.len().min(radius.len()));
     // gap_bound (low 32 bits), params and active (byte ACTIVE_BYTE) in one 64-bit word.
-    let meta = vector(words(offset_of!(Pair, gap_bound)));
     let active = _mm512_test_epi64_mask(meta, _mm512_set1_epi64(0xff << (8 * ACTIVE_BYTE)));
     let gap = _mm512_cvtps_pd(_mm256_castsi256_ps(_mm512_cvtepi64_epi32(meta)));
     let far = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(gap, _mm512_set1_pd(reach));
@@ -392,48 +394,40 @@ unsafe fn pick8_avx512(
         _mm256_storeu_si256(out, _mm256_maskz_compress_epi32(active, ks));
         return n + active.count_ones() as usize;
     }
-    // SAFETY (get_unchecked): every slot was checked above.
-    let (xi, xj) = (|l: usize| x.get_unchecked(iv[l] as usize), |l: usize| x.get_unchecked(jv[l] as usize));
-    let lanes = |v: [f64; W]| _mm512_loadu_pd(v.as_ptr());
-    let last = _mm512_set1_epi64(x.len() as i64 - 1);
-    let (dx, dy, dz) = if _mm512_cmpge_epu64_mask(i, last) | _mm512_cmpge_epu64_mask(j, last) == 0 {
-        // Every slot is below the last: one 256-bit load per position (`rows3_avx512`).
-        let (a, b) = (rows3_avx512(x, &iv.map(|s| s as usize)), rows3_avx512(x, &jv.map(|s| s as usize)));
-        let v = |l: L| _mm512_loadu_pd(l.0.as_ptr());
-        (_mm512_sub_pd(v(a.x), v(b.x)), _mm512_sub_pd(v(a.y), v(b.y)), _mm512_sub_pd(v(a.z), v(b.z)))
-    } else {
-        (
-            _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).x)), lanes(each::<true>(|l| &xj(l).x))),
-            _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).y)), lanes(each::<true>(|l| &xj(l).y))),
-            _mm512_sub_pd(lanes(each::<true>(|l| &xi(l).z)), lanes(each::<true>(|l| &xj(l).z))),
-        )
-    };
-    let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-    let ri = each::<true>(|l| radius.get_unchecked(iv[l] as usize));
-    let rj = each::<true>(|l| radius.get_unchecked(jv[l] as usize));
-    let sum = _mm512_add_pd(lanes(ri), lanes(rj));
-    let apart = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d2, _mm512_mul_pd(sum, sum));
-    let pick = !apart | active;
+    // The others (about one pair in eight, in a third of the chunks on the 29 000 bed) by
+    // the scalar test of `pick`, pair by pair.
+    let mut pick = active;
+    let mut near = !(active | far);
+    while near != 0 {
+        let l = near.trailing_zeros() as usize;
+        near &= near - 1;
+        let pr = pairs.get_unchecked(k0 + l); // k0 + 8 <= len (asserted)
+                                              // SAFETY (get_unchecked): every slot was checked above.
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        let sum = radius.get_unchecked(i) + radius.get_unchecked(j);
+        let d2 = x.get_unchecked(i).distance_squared(*x.get_unchecked(j));
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the law's test, NaN included
+        let touch = !(d2 > sum * sum);
+        pick |= u8::from(touch) << l;
+    }
     _mm256_storeu_si256(out, _mm256_maskz_compress_epi32(pick, ks));
     n + pick.count_ones() as usize
 }
 
-const _: () = assert!(std::mem::offset_of!(Pair, j) == std::mem::offset_of!(Pair, i) + 4);
-// The rows of four f64 that `rows4_avx512` and `rows4_avx2` read: a pair's constants, and
-// its history at the end of the record.
-const _: () = assert!(std::mem::size_of::<PairConst>() == 32 && std::mem::align_of::<PairConst>() == 8);
 const _: () = assert!(
-    std::mem::size_of::<ContactHistory>() == 32
-        && std::mem::offset_of!(ContactHistory, spring) == 8
-        && std::mem::offset_of!(Pair, hist) + 32 == std::mem::size_of::<Pair>()
+    std::mem::size_of::<Pair>() == 16 && std::mem::offset_of!(Pair, i) == 0 && std::mem::offset_of!(Pair, j) == 4,
+    "the AVX-512 pick reads eight pairs as 128 bytes, (i, j) as the first word of each"
 );
+// The rows of four f64 that `rows4_avx512` and `rows4_avx2` read: a pair's constants and
+// its history.
+const _: () = assert!(std::mem::size_of::<PairConst>() == 32 && std::mem::align_of::<PairConst>() == 8);
+const _: () = assert!(std::mem::size_of::<ContactHistory>() == 32 && std::mem::offset_of!(ContactHistory, spring) == 8);
 /// Byte of `active` in the 64-bit word that starts at `gap_bound` (read by the AVX-512 pick).
 const ACTIVE_BYTE: usize = std::mem::offset_of!(Pair, active) - std::mem::offset_of!(Pair, gap_bound);
 const _: () = assert!(ACTIVE_BYTE >= 4 && ACTIVE_BYTE < 8, "gap_bound and active in one 64-bit word");
 const _: () = assert!(
-    std::mem::offset_of!(Pair, pad) == std::mem::offset_of!(Pair, gap_bound) + 7
-        && std::mem::offset_of!(Pair, hist) == std::mem::offset_of!(Pair, gap_bound) + 8,
-    "that word is gap_bound, params, active and pad: no padding in it"
+    std::mem::offset_of!(Pair, gap_bound) == 8 && std::mem::offset_of!(Pair, pad) == 15,
+    "the second word is gap_bound, params, active and pad: no padding in it"
 );
 
 /// `*at(l)` for each lane. With `VEX` (code compiled for AVX2 or AVX-512) by plain
@@ -684,16 +678,18 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     let [f_ce, c_n, c_t, lever] = by_fields();
     // The histories (δ_max, spring): one 256-bit row per pair too, not a gather instruction
     // per number (which the compiler makes of the field reads in `by_history`).
+    let hist = &*b.hist;
     let by_history = || {
-        let field = |get: fn(&ContactHistory) -> f64| L(from_fn(|l| get(&pr[l].hist)));
+        let field = |get: fn(&ContactHistory) -> f64| L(from_fn(|l| get(&hist[idx[l]])));
         [field(|h| h.delta_max), field(|h| h.spring.x), field(|h| h.spring.y), field(|h| h.spring.z)]
     };
-    const HIST: usize = std::mem::offset_of!(Pair, hist);
+    debug_assert_eq!(hist.len(), b.pairs.len());
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: as for the constants; every index is in the block's pairs (`pr` above).
+    // SAFETY: as for the constants: `evaluate_pairs` checks that the histories are as many
+    // as the pairs and cuts them into blocks alike.
     let [delta_max, spring_x, spring_y, spring_z] = match (HW, VEX) {
-        (true, _) => unsafe { rows4_avx512(b.pairs, idx, HIST) },
-        (false, true) => unsafe { rows4_avx2(b.pairs, idx, HIST) },
+        (true, _) => unsafe { rows4_avx512(hist, idx, 0) },
+        (false, true) => unsafe { rows4_avx2(hist, idx, 0) },
         _ => by_history(),
     };
     #[cfg(not(target_arch = "x86_64"))]
@@ -754,8 +750,7 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
         debug_assert!(r.touching.lane(l));
         let pr = &mut b.pairs[k];
         pr.active = (active >> l) & 1 != 0;
-        pr.hist.delta_max = r.delta_max.0[l];
-        pr.hist.spring = get(&r.spring, l);
+        b.hist[k] = ContactHistory { delta_max: r.delta_max.0[l], spring: get(&r.spring, l) };
         let (f, t_i, t_j) = (get(&r.force_i, l), get(&r.torque_i, l), get(&r.torque_j, l));
         if b.record {
             b.force[k] = f;
@@ -829,7 +824,7 @@ mod tests {
         b: &(PairList, Vec<Vec3>, Vec<Vec3>),
         kernel: PairKernel,
     ) {
-        assert_eq!(a.0.pairs, b.0.pairs, "{kernel:?}: histories");
+        assert_eq!((&a.0.pairs, &a.0.hist), (&b.0.pairs, &b.0.hist), "{kernel:?}: records and histories");
         assert_eq!(bits(&a.0.force), bits(&b.0.force), "{kernel:?}: pair forces");
         assert_eq!((bits(&a.1), bits(&a.2)), (bits(&b.1), bits(&b.2)), "{kernel:?}: sums");
         for (sa, sb) in a.0.spills.iter().zip(&b.0.spills) {
@@ -857,7 +852,7 @@ mod tests {
         let n = kin.len();
         let rows: Vec<u32> = (0..n).map(|i| (i + 1..n).filter(|&j| near(i, j)).count() as u32).collect();
         let mut list = PairList::with_row_lengths(&rows);
-        list.fill_rows(|i, row| {
+        list.fill_rows(|i, row, _| {
             for (pr, j) in row.iter_mut().zip((i + 1..n).filter(|&j| near(i, j))) {
                 *pr = Pair { i: i as u32, j: j as u32, ..Pair::default() };
             }
@@ -896,7 +891,7 @@ mod tests {
             assert_same_pass(&a, &b, kernel);
             // Without recording: the same histories and sums, no pair force written.
             let c = unrecorded;
-            assert_eq!(a.0.pairs, c.0.pairs, "{kernel:?}: histories");
+            assert_eq!((&a.0.pairs, &a.0.hist), (&c.0.pairs, &c.0.hist), "{kernel:?}: records and histories");
             assert_eq!((bits(&a.1), bits(&a.2)), (bits(&c.1), bits(&c.2)), "{kernel:?}: sums");
             assert!(!a.0.forces_unknown && c.0.forces_unknown);
             assert!(

@@ -1,5 +1,5 @@
 //! Half pair list (i < j by storage slot) in CSR order, with each pair's contact
-//! history stored next to it, and the fixed-order force reduction.
+//! history and constants in arrays beside it, and the fixed-order force reduction.
 //!
 //! Forces are summed without atomics and with the same bits for any thread count. The
 //! particles are cut into blocks of consecutive slots (a function of the particle count, not the
@@ -21,8 +21,11 @@ use crate::materials::ContactParams;
 use crate::math::Vec3;
 use rayon::prelude::*;
 
-/// One neighbour pair of the list (48 bytes; `repr(C)` because the AVX-512 pick of
-/// `pair_kernel.rs` reads `i` and `j` together as one 64-bit word).
+/// One neighbour pair of the list (16 bytes; `repr(C)` because the AVX-512 pick of
+/// `pair_kernel.rs` reads eight of them as two 512-bit vectors, `i` and `j` as one 64-bit
+/// word and `gap_bound` to `pad` as another). Its history and constants are kept in
+/// arrays of their own ([`PairList::hist`], [`PairList::konst`]): the pick reads only
+/// these 16 bytes of every pair, the batch the rest only of the pairs it evaluates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub struct Pair {
@@ -37,24 +40,22 @@ pub struct Pair {
     pub gap_bound: f32,
     /// Index of the pair's contact parameters in the material table.
     pub params: u16,
-    /// Whether a contact record exists (created on first touch, deleted on detachment).
+    /// Whether a contact record exists (created on first touch, deleted on detachment);
+    /// the record is [`PairList::hist`] at the pair's index.
     pub active: bool,
     /// Always 0: a named byte where there would be padding, so that every byte the AVX-512
-    /// pick reads (the 64-bit word from `gap_bound` to here) is initialised.
+    /// pick reads is initialised.
     pub pad: u8,
-    /// Contact history (δ_max, tangential spring seen from i).
-    pub hist: ContactHistory,
 }
 
 impl Default for Pair {
     /// The pair (0, 0) without a record, parameters 0 and an unknown gap (never skipped).
     fn default() -> Self {
-        let hist = ContactHistory::default();
-        Pair { i: 0, j: 0, gap_bound: f32::NEG_INFINITY, params: 0, active: false, pad: 0, hist }
+        Pair { i: 0, j: 0, gap_bound: f32::NEG_INFINITY, params: 0, active: false, pad: 0 }
     }
 }
 
-const _: () = assert!(std::mem::size_of::<Pair>() == 48, "a pair and its history in 48 bytes");
+const _: () = assert!(std::mem::size_of::<Pair>() == 16, "a pair in 16 bytes");
 
 /// Relative margin of [`gap_bound`] and [`reach`]: far above the round-off of the
 /// distances they bound (about 1e-16 relative), far below any gap that matters.
@@ -171,6 +172,9 @@ impl Spills {
 pub struct PairList {
     /// Pairs sorted by (i, j).
     pub pairs: Vec<Pair>,
+    /// Contact history of each pair, `hist[k]` for `pairs[k]` (δ_max and the tangential
+    /// spring seen from i; the default while the pair has no record); 32 bytes per pair.
+    pub hist: Vec<ContactHistory>,
     /// Constants of each pair, `konst[k]` for `pairs[k]` (f_ce, dashpots, rolling lever: they
     /// depend only on the two particles and the parameters), set by
     /// [`PairList::set_constants`] when the list is built; 32 bytes per pair.
@@ -208,6 +212,7 @@ impl PairList {
         let spills = vec![Spills::default(); n.div_ceil(block)];
         PairList {
             pairs: vec![Pair::default(); total],
+            hist: vec![ContactHistory::default(); total],
             konst: Vec::new(),
             fwd_start,
             force: vec![Vec3::ZERO; total],
@@ -229,23 +234,32 @@ impl PairList {
             .collect()
     }
 
-    /// Fill every particle's row in parallel: `fill(i, row)` gets the pairs of i.
-    pub fn fill_rows(&mut self, fill: impl Fn(usize, &mut [Pair]) + Sync) {
+    /// Fill every particle's row in parallel: `fill(i, row, hist)` gets the pairs of i and
+    /// their histories.
+    pub fn fill_rows(&mut self, fill: impl Fn(usize, &mut [Pair], &mut [ContactHistory]) + Sync) {
         let blocks = self.blocks();
         let starts = &self.fwd_start;
-        let mut rest = &mut self.pairs[..];
+        let (mut rest, mut rest_hist) = (&mut self.pairs[..], &mut self.hist[..]);
         let mut groups = Vec::with_capacity(blocks.len());
         for (lo, hi, len) in blocks {
             let (group, tail) = std::mem::take(&mut rest).split_at_mut(len);
-            rest = tail;
-            groups.push((lo, hi, group));
+            let (group_hist, tail_hist) = std::mem::take(&mut rest_hist).split_at_mut(len);
+            (rest, rest_hist) = (tail, tail_hist);
+            groups.push((lo, hi, group, group_hist));
         }
-        groups.into_par_iter().for_each(|(lo, hi, group)| {
+        groups.into_par_iter().for_each(|(lo, hi, group, group_hist)| {
             let base = starts[lo];
             for i in lo..hi {
-                fill(i, &mut group[(starts[i] - base) as usize..(starts[i + 1] - base) as usize]);
+                let row = (starts[i] - base) as usize..(starts[i + 1] - base) as usize;
+                fill(i, &mut group[row.clone()], &mut group_hist[row]);
             }
         });
+    }
+
+    /// The pairs with a contact record and their histories, in list order (with each
+    /// pair's index).
+    pub fn contacts(&self) -> impl Iterator<Item = (usize, &Pair, &ContactHistory)> {
+        self.pairs.iter().zip(&self.hist).enumerate().filter(|(_, (p, _))| p.active).map(|(k, (p, h))| (k, p, h))
     }
 
     /// Set [`PairList::konst`] for the filled pairs from the particles' radii [m], masses [kg]

@@ -141,12 +141,10 @@ pub fn pair_histories(world: &World) -> BTreeMap<(u32, u32), ContactHistory> {
     let tag = &world.particles().tag;
     world
         .pair_list()
-        .pairs
-        .iter()
-        .filter(|p| p.active)
-        .map(|p| {
+        .contacts()
+        .map(|(_, p, &h)| {
             let (a, b) = (tag[p.i as usize], tag[p.j as usize]);
-            let mut h = p.hist;
+            let mut h = h;
             if a > b {
                 h.spring = -h.spring;
             }
