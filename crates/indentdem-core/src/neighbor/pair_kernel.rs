@@ -104,6 +104,9 @@ pub struct PairInputs<'a> {
 /// makes the step on the 29 000 bed 0.957x and 0.966x as long (10 and 12 rounds; 0.943x
 /// with the builds' order swapped, 12 rounds), and 0.919x and 0.952x with AVX2 (10 rounds
 /// each, the order swapped in the second), so it starts at 2^14; 10^4 was not remeasured.
+/// Since the batches run after the pick of each segment and prefetch themselves
+/// ([`prefetch_pair`]), a build without it took 1.015x the step on the 29 000 bed (10
+/// rounds): within the noise of that sitting, so the threshold stayed.
 pub const PREFETCH_FROM: usize = 1 << 14;
 
 /// How many candidates ahead of the batch the prefetch reads (8, 12 and 16 pairs of the
@@ -401,8 +404,8 @@ unsafe fn pick8_avx512(
     while near != 0 {
         let l = near.trailing_zeros() as usize;
         near &= near - 1;
-        let pr = pairs.get_unchecked(k0 + l); // k0 + 8 <= len (asserted)
-                                              // SAFETY (get_unchecked): every slot was checked above.
+        // SAFETY (get_unchecked): k0 + 8 <= len (asserted), and every slot was checked above.
+        let pr = pairs.get_unchecked(k0 + l);
         let (i, j) = (pr.i as usize, pr.j as usize);
         let sum = radius.get_unchecked(i) + radius.get_unchecked(j);
         let d2 = x.get_unchecked(i).distance_squared(*x.get_unchecked(j));
@@ -418,8 +421,11 @@ const _: () = assert!(
     std::mem::size_of::<Pair>() == 16 && std::mem::offset_of!(Pair, i) == 0 && std::mem::offset_of!(Pair, j) == 4,
     "the AVX-512 pick reads eight pairs as 128 bytes, (i, j) as the first word of each"
 );
-// The rows of four f64 that `rows4_avx512` and `rows4_avx2` read: a pair's constants and
-// its history.
+/// A record of four `f64` (32 bytes, `repr(C)`) that `rows4_avx512` and `rows4_avx2` read
+/// as one row: a pair's constants and its history.
+trait Row4 {}
+impl Row4 for PairConst {}
+impl Row4 for ContactHistory {}
 const _: () = assert!(std::mem::size_of::<PairConst>() == 32 && std::mem::align_of::<PairConst>() == 8);
 const _: () = assert!(std::mem::size_of::<ContactHistory>() == 32 && std::mem::offset_of!(ContactHistory, spring) == 8);
 /// Byte of `active` in the 64-bit word that starts at `gap_bound` (read by the AVX-512 pick).
@@ -503,21 +509,20 @@ unsafe fn rows3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
 #[inline(always)]
 unsafe fn rows3_avx2(a: &[Vec3], s: &[usize; W]) -> V3 {
     use std::arch::x86_64::__m256d;
-    let ([x0, y0, z0, _], [x1, y1, z1, _]) = (four_rows_avx2(a, s, 0, 0), four_rows_avx2(a, s, 0, 4));
+    let ([x0, y0, z0, _], [x1, y1, z1, _]) = (four_rows_avx2(a, s, 0), four_rows_avx2(a, s, 4));
     let lanes = |lo: __m256d, hi: __m256d| L(std::mem::transmute::<[__m256d; 2], [f64; W]>([lo, hi]));
     V3 { x: lanes(x0, x1), y: lanes(y0, y1), z: lanes(z0, z1) }
 }
 
-/// The four numbers `offset` bytes into `a[s[h]]` to `a[s[h + 3]]` as four vectors (number k
-/// of the four elements in vector k): four 256-bit rows, 4 unpacks and 4 lane permutes (no
-/// closures: they would not get the caller's target features). For `Vec3` the fourth is the
-/// next vector's x and unused. Callers must have 32 readable bytes at `offset` into each
-/// `a[s[l]]`.
+/// The first four numbers of `a[s[h]]` to `a[s[h + 3]]` as four vectors (number k of the four
+/// elements in vector k): four 256-bit rows, 4 unpacks and 4 lane permutes (no closures: they
+/// would not get the caller's target features). For `Vec3` the fourth is the next vector's
+/// x and unused. Callers must have 32 readable bytes at each `a[s[l]]`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn four_rows_avx2<T>(a: &[T], s: &[usize; W], offset: usize, h: usize) -> [std::arch::x86_64::__m256d; 4] {
+unsafe fn four_rows_avx2<T>(a: &[T], s: &[usize; W], h: usize) -> [std::arch::x86_64::__m256d; 4] {
     use std::arch::x86_64::*;
-    let at = |l: usize| (a.as_ptr().add(s[l]) as *const u8).add(offset) as *const f64;
+    let at = |l: usize| a.as_ptr().add(s[l]) as *const f64;
     let (r0, r1) = (_mm256_loadu_pd(at(h)), _mm256_loadu_pd(at(h + 1)));
     let (r2, r3) = (_mm256_loadu_pd(at(h + 2)), _mm256_loadu_pd(at(h + 3)));
     // [a0 a1 c0 c1], [b0 b1 d0 d1] of the first two rows (a, b, c, d: the four numbers); the
@@ -532,19 +537,17 @@ unsafe fn four_rows_avx2<T>(a: &[T], s: &[usize; W], offset: usize, h: usize) ->
     ]
 }
 
-/// The four `f64` that start `offset` bytes into `a[s[l]]`, as four lanes: one 256-bit load
-/// per element and a transpose of the eight rows (4 inserts, 4 unpacks and 4 permutes), as
+/// The four `f64` of each `a[s[l]]` (a record of 32 bytes), as four lanes: one 256-bit load
+/// per record and a transpose of the eight rows (4 inserts, 4 unpacks and 4 permutes), as
 /// [`rows3_avx512`] with the fourth number used. Reads the pairs' constants (a
 /// [`PairConst`], `repr(C)`: f_ce, c_n, c_t, lever) and their histories (a
 /// [`ContactHistory`], `repr(C)`: δ_max, spring x, y, z).
-/// Callers must run where AVX-512F is available, with `s[l] < a.len()` for every lane and
-/// the four numbers inside the element.
+/// Callers must run where AVX-512F is available, with `s[l] < a.len()` for every lane.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn rows4_avx512<T>(a: &[T], s: &[usize; W], offset: usize) -> [L; 4] {
+unsafe fn rows4_avx512<T: Row4>(a: &[T], s: &[usize; W]) -> [L; 4] {
     use std::arch::x86_64::*;
-    debug_assert!(offset + 32 <= std::mem::size_of::<T>());
-    let at = |l: usize| (a.as_ptr().add(s[l]) as *const u8).add(offset) as *const f64;
+    let at = |l: usize| a.as_ptr().add(s[l]) as *const f64;
     // r_k = [the four numbers of element k | those of element k + 4]; below, for the
     // constants, f: f_ce, n: c_n, t: c_t, l: lever.
     let row =
@@ -566,14 +569,12 @@ unsafe fn rows4_avx512<T>(a: &[T], s: &[usize; W], offset: usize) -> [L; 4] {
 }
 
 /// [`rows4_avx512`] with AVX2: four rows at a time ([`four_rows_avx2`]).
-/// Callers must run where AVX2 is available, with `s[l] < a.len()` for every lane and the
-/// four numbers inside the element.
+/// Callers must run where AVX2 is available, with `s[l] < a.len()` for every lane.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn rows4_avx2<T>(a: &[T], s: &[usize; W], offset: usize) -> [L; 4] {
+unsafe fn rows4_avx2<T: Row4>(a: &[T], s: &[usize; W]) -> [L; 4] {
     use std::arch::x86_64::__m256d;
-    debug_assert!(offset + 32 <= std::mem::size_of::<T>());
-    let ([f0, n0, t0, l0], [f1, n1, t1, l1]) = (four_rows_avx2(a, s, offset, 0), four_rows_avx2(a, s, offset, 4));
+    let ([f0, n0, t0, l0], [f1, n1, t1, l1]) = (four_rows_avx2(a, s, 0), four_rows_avx2(a, s, 4));
     let lanes = |lo: __m256d, hi: __m256d| L(std::mem::transmute::<[__m256d; 2], [f64; W]>([lo, hi]));
     [lanes(f0, f1), lanes(n0, n1), lanes(t0, t1), lanes(l0, l1)]
 }
@@ -670,8 +671,8 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     // length of `konst`: `evaluate_pairs` checks that the list's two arrays are as long and
     // cuts them into blocks alike.
     let [f_ce, c_n, c_t, lever] = match (HW, VEX) {
-        (true, _) => unsafe { rows4_avx512(konst, idx, 0) },
-        (false, true) => unsafe { rows4_avx2(konst, idx, 0) },
+        (true, _) => unsafe { rows4_avx512(konst, idx) },
+        (false, true) => unsafe { rows4_avx2(konst, idx) },
         _ => by_fields(),
     };
     #[cfg(not(target_arch = "x86_64"))]
@@ -688,8 +689,8 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     // SAFETY: as for the constants: `evaluate_pairs` checks that the histories are as many
     // as the pairs and cuts them into blocks alike.
     let [delta_max, spring_x, spring_y, spring_z] = match (HW, VEX) {
-        (true, _) => unsafe { rows4_avx512(hist, idx, 0) },
-        (false, true) => unsafe { rows4_avx2(hist, idx, 0) },
+        (true, _) => unsafe { rows4_avx512(hist, idx) },
+        (false, true) => unsafe { rows4_avx2(hist, idx) },
         _ => by_history(),
     };
     #[cfg(not(target_arch = "x86_64"))]
@@ -1115,8 +1116,8 @@ mod tests {
             // SAFETY: the CPU has the kernel's instructions (filtered above); every slot is below n.
             let lanes = unsafe {
                 match kernel {
-                    PairKernel::Avx512 => rows4_avx512(&konst, s, 0),
-                    _ => rows4_avx2(&konst, s, 0),
+                    PairKernel::Avx512 => rows4_avx512(&konst, s),
+                    _ => rows4_avx2(&konst, s),
                 }
             };
             for (l, &k) in s.iter().enumerate() {
