@@ -2,11 +2,10 @@
 //! each method converts its arguments, calls the core (with the GIL released for runs),
 //! and converts the result. Docstrings and the user-facing API are in the Python package.
 
-use indentdem_core::contact::ContactHistory;
 use indentdem_core::error::Error;
 use indentdem_core::generate::{self, SizeDistribution};
 use indentdem_core::materials::{Interaction, MaterialTable, WallMaterial};
-use indentdem_core::neighbor::{Pair, PairKernel};
+use indentdem_core::neighbor::PairKernel;
 use indentdem_core::particles::ParticleInit;
 use indentdem_core::stop::StopCondition;
 use indentdem_core::walls::{PistonServo, ServoPhase, WallShape};
@@ -323,16 +322,14 @@ impl PyWorld {
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let p = self.inner.particles();
         let pl = self.inner.pair_list();
-        let active: Vec<_> = (0..pl.pairs.len()).filter(|&k| pl.pairs[k].active).collect();
-        let force = active.iter().map(|&k| pl.force_on_i(k)).collect::<Option<Vec<Vec3>>>();
+        let contacts: Vec<_> = pl.contacts().collect();
+        let force = contacts.iter().map(|&(k, _, _)| pl.force_on_i(k)).collect::<Option<Vec<Vec3>>>();
         let force = force.ok_or_else(|| py_err(Error::ForcesNotRecorded { step: self.inner.step_count() }))?;
-        let (pairs, hist): (Vec<&Pair>, Vec<&ContactHistory>) =
-            active.iter().map(|&k| (&pl.pairs[k], &pl.hist[k])).unzip();
         let d = PyDict::new(py);
-        d.set_item("id_i", PyArray1::from_vec(py, pairs.iter().map(|c| p.tag[c.i as usize]).collect()))?;
-        d.set_item("id_j", PyArray1::from_vec(py, pairs.iter().map(|c| p.tag[c.j as usize]).collect()))?;
-        d.set_item("delta_max", PyArray1::from_vec(py, hist.iter().map(|h| h.delta_max).collect()))?;
-        d.set_item("spring", to_array3(py, &hist.iter().map(|h| h.spring).collect::<Vec<_>>()))?;
+        d.set_item("id_i", PyArray1::from_vec(py, contacts.iter().map(|c| p.tag[c.1.i as usize]).collect()))?;
+        d.set_item("id_j", PyArray1::from_vec(py, contacts.iter().map(|c| p.tag[c.1.j as usize]).collect()))?;
+        d.set_item("delta_max", PyArray1::from_vec(py, contacts.iter().map(|c| c.2.delta_max).collect()))?;
+        d.set_item("spring", to_array3(py, &contacts.iter().map(|c| c.2.spring).collect::<Vec<_>>()))?;
         d.set_item("force_i", to_array3(py, &force))?;
         Ok(d)
     }
