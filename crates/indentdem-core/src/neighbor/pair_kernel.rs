@@ -421,11 +421,40 @@ const _: () = assert!(
     std::mem::size_of::<Pair>() == 16 && std::mem::offset_of!(Pair, i) == 0 && std::mem::offset_of!(Pair, j) == 4,
     "the AVX-512 pick reads eight pairs as 128 bytes, (i, j) as the first word of each"
 );
-/// A record of four `f64` (32 bytes, `repr(C)`) that `rows4_avx512` and `rows4_avx2` read
-/// as one row: a pair's constants and its history.
-trait Row4 {}
-impl Row4 for PairConst {}
-impl Row4 for ContactHistory {}
+/// A record of four `f64` (32 bytes, `repr(C)`, in the order of [`Row4::numbers`]) that
+/// [`rows4`] reads as one row: a pair's constants and its history.
+trait Row4 {
+    /// The four numbers, in memory order.
+    fn numbers(&self) -> [f64; 4];
+}
+impl Row4 for PairConst {
+    #[inline(always)]
+    fn numbers(&self) -> [f64; 4] {
+        [self.f_ce, self.c_n, self.c_t, self.lever]
+    }
+}
+impl Row4 for ContactHistory {
+    #[inline(always)]
+    fn numbers(&self) -> [f64; 4] {
+        [self.delta_max, self.spring.x, self.spring.y, self.spring.z]
+    }
+}
+
+/// The four numbers of each `a[s[l]]` as four lanes: by [`rows4_avx512`] in the AVX-512
+/// build (`HW`), by [`rows4_avx2`] in the AVX2 build (`VEX`), else by field reads.
+/// Callers must set `HW` only where AVX-512F is available and `VEX` only where AVX2 is,
+/// and have `s[l] < a.len()` for every lane.
+#[inline(always)]
+unsafe fn rows4<const HW: bool, const VEX: bool, T: Row4>(a: &[T], s: &[usize; W]) -> [L; 4] {
+    #[cfg(target_arch = "x86_64")]
+    match (HW, VEX) {
+        (true, _) => return rows4_avx512(a, s),
+        (false, true) => return rows4_avx2(a, s),
+        _ => {}
+    }
+    let rows: [[f64; 4]; W] = from_fn(|l| a[s[l]].numbers());
+    from_fn(|c| L(from_fn(|l| rows[l][c])))
+}
 const _: () = assert!(std::mem::size_of::<PairConst>() == 32 && std::mem::align_of::<PairConst>() == 8);
 const _: () = assert!(std::mem::size_of::<ContactHistory>() == 32 && std::mem::offset_of!(ContactHistory, spring) == 8);
 /// Byte of `active` in the 64-bit word that starts at `gap_bound` (read by the AVX-512 pick).
@@ -658,43 +687,16 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     };
     let of1 = |a: &[f64], s: &[usize; W]| L(each::<VEX>(|l| &a[s[l]]));
     let (r_i, r_j) = (of1(inp.radius, &i), of1(inp.radius, &j));
-    // The pairs' constants: one 256-bit row per pair in the AVX-512 and AVX2 builds.
-    let konst = b.konst;
-    let by_fields = || {
-        let field = |get: fn(&PairConst) -> f64| L(from_fn(|l| get(&konst[idx[l]])));
-        [field(|c| c.f_ce), field(|c| c.c_n), field(|c| c.c_t), field(|c| c.lever)]
-    };
-    debug_assert_eq!(konst.len(), b.pairs.len());
-    #[cfg(target_arch = "x86_64")]
+    // The pairs' constants and histories: one 256-bit row per pair in the AVX-512 and AVX2
+    // builds (`rows4`), not a gather instruction per number, which the compiler makes of
+    // field reads.
+    debug_assert_eq!((b.konst.len(), b.hist.len()), (b.pairs.len(), b.pairs.len()));
     // SAFETY: HW (VEX) is set only in the AVX-512 (AVX2 or AVX-512) build. Every index is
     // below the block's pair count (`pr` above indexed the pairs with them), which is the
-    // length of `konst`: `evaluate_pairs` checks that the list's two arrays are as long and
-    // cuts them into blocks alike.
-    let [f_ce, c_n, c_t, lever] = match (HW, VEX) {
-        (true, _) => unsafe { rows4_avx512(konst, idx) },
-        (false, true) => unsafe { rows4_avx2(konst, idx) },
-        _ => by_fields(),
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let [f_ce, c_n, c_t, lever] = by_fields();
-    // The histories (δ_max, spring): one 256-bit row per pair too, not a gather instruction
-    // per number (which the compiler makes of the field reads in `by_history`).
-    let hist = &*b.hist;
-    let by_history = || {
-        let field = |get: fn(&ContactHistory) -> f64| L(from_fn(|l| get(&hist[idx[l]])));
-        [field(|h| h.delta_max), field(|h| h.spring.x), field(|h| h.spring.y), field(|h| h.spring.z)]
-    };
-    debug_assert_eq!(hist.len(), b.pairs.len());
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: as for the constants: `evaluate_pairs` checks that the histories are as many
-    // as the pairs and cuts them into blocks alike.
-    let [delta_max, spring_x, spring_y, spring_z] = match (HW, VEX) {
-        (true, _) => unsafe { rows4_avx512(hist, idx) },
-        (false, true) => unsafe { rows4_avx2(hist, idx) },
-        _ => by_history(),
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let [delta_max, spring_x, spring_y, spring_z] = by_history();
+    // length of `konst` and of `hist`: `evaluate_pairs` checks that the list's arrays are as
+    // long and cuts them into blocks alike.
+    let [f_ce, c_n, c_t, lever] = unsafe { rows4::<HW, VEX, _>(b.konst, idx) };
+    let [delta_max, spring_x, spring_y, spring_z] = unsafe { rows4::<HW, VEX, _>(b.hist, idx) };
     // x, v and ω: one 256-bit load per vector in the AVX-512 and AVX2 builds when every slot
     // is below the last (the rows also read the next vector's x). Not through the closure
     // `of`: a closure does not get `block_avx512`'s (`block_avx2`'s) target features, and
