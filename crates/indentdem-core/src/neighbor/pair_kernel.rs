@@ -260,8 +260,9 @@ unsafe fn block_avx2<const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
 /// How many pairs the pass picks before it evaluates the picked ones (see [`block`]).
 const SEGMENT: usize = 256;
 
-/// `HW`: the AVX-512 compilation (its pick); `VEX`: the AVX2 or AVX-512 compilation (how
-/// the batch reads its inputs, see [`each`]).
+/// `HW`: the AVX-512 compilation (its pick and rows); `VEX`: the AVX2 or AVX-512
+/// compilation (the AVX2 pick when not `HW`, and how the batch reads its inputs, see
+/// [`each`]).
 ///
 /// The pairs are taken [`SEGMENT`] at a time: first the segment's candidates are picked
 /// (their indices appended to those left over from the last segment), then they are
@@ -279,7 +280,7 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
     let mut n = 0;
     let len = b.pairs.len();
     for k0 in (0..len).step_by(SEGMENT) {
-        n = pick::<HW>(b, inp, k0, (k0 + SEGMENT).min(len), &mut picked, n);
+        n = pick::<HW, VEX>(b, inp, k0, (k0 + SEGMENT).min(len), &mut picked, n);
         let full = n - n % W;
         for c in (0..full).step_by(W) {
             if PREFETCH {
@@ -303,21 +304,35 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
 /// Append to `picked[n..]` the block's candidates among pairs `k0..k1` (pairs with a record,
 /// and pairs without one whose spheres touch: the law's creation rule; the others are
 /// untouched and skipped) and return the new count. `picked` must have room for
-/// `k1 − k0 + 8` more.
+/// `k1 − k0 + 8` more. `HW`: by [`pick8_avx512`]; else `VEX`: by [`pick8_avx2`]; else
+/// pair by pair.
 #[inline(always)]
-fn pick<const HW: bool>(b: &Block, inp: &PairInputs, k0: usize, k1: usize, picked: &mut [u32], mut n: usize) -> usize {
+fn pick<const HW: bool, const VEX: bool>(
+    b: &Block,
+    inp: &PairInputs,
+    k0: usize,
+    k1: usize,
+    picked: &mut [u32],
+    mut n: usize,
+) -> usize {
     assert!(n + (k1 - k0) + W <= picked.len() && k1 <= b.pairs.len() && k1 <= u32::MAX as usize);
     let x = inp.x;
     let mut k = k0;
     #[cfg(target_arch = "x86_64")]
-    if HW {
+    if HW || VEX {
         // Eight pairs at a time (the same test, lane by lane); the scalar loop below
         // picks the last (k1 − k0) % 8.
         while k + W <= k1 {
             prefetch_streams(b, k);
-            // SAFETY: HW is set only in the AVX-512 build; k + 8 <= len, and picked has
-            // room for eight more (asserted above).
-            n = unsafe { pick8_avx512(b.pairs, k, x, inp.radius, b.reach, picked, n) };
+            // SAFETY: HW is set only in the AVX-512 build, VEX only in the AVX2 and AVX-512
+            // builds; k + 8 <= len, and picked has room for eight more (asserted above).
+            n = unsafe {
+                if HW {
+                    pick8_avx512(b.pairs, k, x, inp.radius, b.reach, picked, n)
+                } else {
+                    pick8_avx2(b.pairs, k, x, inp.radius, b.reach, picked, n)
+                }
+            };
             k += W;
         }
     }
@@ -416,6 +431,94 @@ unsafe fn pick8_avx512(
     _mm256_storeu_si256(out, _mm256_maskz_compress_epi32(pick, ks));
     n + pick.count_ones() as usize
 }
+
+/// [`pick8_avx512`] with AVX2: the same picks by the same operations. The eight records are
+/// read as four 256-bit vectors; their gap bounds and the words holding `active` are
+/// shuffled into lane order (the gap bounds widened to `f64` and compared with the reach),
+/// the pairs that need the distance are tested one by one with the scalar pick's
+/// operations, and the picked indices are written by one store, their order taken from
+/// [`COMPRESS`] (AVX2 has no compress instruction). A slot out of `x` or `radius` panics
+/// at the indexing of a pair that needs the distance, or in the batch.
+///
+/// Against the scalar pick (which branches on each pair and computes the distance of every
+/// pair with a record too), on the AMD EPYC (Zen 3) machine measured: the step 0.901x as
+/// long (`benches/ab_steps.sh`, 16 rounds on the 29 000 bed; normalised by step 7: 0.936x),
+/// 0.957x with the builds' order swapped (0.929x), the same bits.
+/// Callers must run where AVX2 is available.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn pick8_avx2(
+    pairs: &[Pair],
+    k0: usize,
+    x: &[Vec3],
+    radius: &[f64],
+    reach: f64,
+    picked: &mut [u32],
+    n: usize,
+) -> usize {
+    use std::arch::x86_64::*;
+    assert!(k0 + W <= pairs.len() && n + W <= picked.len());
+    // Vector m holds the records of pairs 2m and 2m + 1 as eight 32-bit words: per 128-bit
+    // half [i j gap_bound meta] (meta: params, active, pad).
+    let at = pairs.as_ptr().add(k0) as *const __m256i;
+    let r0 = _mm256_castsi256_ps(_mm256_loadu_si256(at));
+    let r1 = _mm256_castsi256_ps(_mm256_loadu_si256(at.add(1)));
+    let r2 = _mm256_castsi256_ps(_mm256_loadu_si256(at.add(2)));
+    let r3 = _mm256_castsi256_ps(_mm256_loadu_si256(at.add(3)));
+    // [g0 w0 g2 w2 | g1 w1 g3 w3] (g: gap bound, w: meta) and the same of pairs 4 to 7; then
+    // [g0 g2 g4 g6 | g1 g3 g5 g7] and the metas alike, then both in pair order.
+    let gw0 = _mm256_shuffle_ps::<0b11_10_11_10>(r0, r1);
+    let gw1 = _mm256_shuffle_ps::<0b11_10_11_10>(r2, r3);
+    let order = _mm256_set_epi32(7, 3, 6, 2, 5, 1, 4, 0);
+    let gap = _mm256_permutevar8x32_ps(_mm256_shuffle_ps::<0b10_00_10_00>(gw0, gw1), order);
+    let meta = _mm256_permutevar8x32_ps(_mm256_shuffle_ps::<0b11_01_11_01>(gw0, gw1), order);
+    // `active` is byte ACTIVE_BYTE − 4 of the meta word, 0 or 1: its bit 0 to the sign.
+    let active = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<{ 31 - 8 * (ACTIVE_BYTE as i32 - 4) }>(
+        _mm256_castps_si256(meta),
+    ))) as u8;
+    let r = _mm256_set1_pd(reach);
+    let far_lo = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(_mm256_cvtps_pd(_mm256_castps256_ps128(gap)), r));
+    let far_hi = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(_mm256_cvtps_pd(_mm256_extractf128_ps::<1>(gap)), r));
+    let far = (far_lo | far_hi << 4) as u8;
+    let mut pick = active;
+    let mut near = !(active | far);
+    while near != 0 {
+        let l = near.trailing_zeros() as usize;
+        near &= near - 1;
+        // SAFETY (get_unchecked): k0 + 8 <= len (asserted); the slots are checked by indexing.
+        let pr = pairs.get_unchecked(k0 + l);
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        let sum = radius[i] + radius[j];
+        let d2 = x[i].distance_squared(x[j]);
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the law's test, NaN included
+        let touch = !(d2 > sum * sum);
+        pick |= u8::from(touch) << l;
+    }
+    let lanes = _mm256_cvtepu8_epi32(_mm_loadl_epi64(COMPRESS.as_ptr().add(pick as usize) as *const __m128i));
+    let out = picked.as_mut_ptr().add(n) as *mut __m256i;
+    _mm256_storeu_si256(out, _mm256_add_epi32(_mm256_set1_epi32(k0 as i32), lanes));
+    n + pick.count_ones() as usize
+}
+
+/// For each mask of eight lanes, the positions of its set bits in ascending order (then
+/// zeros): the AVX2 pick's compress.
+#[cfg(target_arch = "x86_64")]
+static COMPRESS: [[u8; 8]; 256] = {
+    let mut table = [[0u8; 8]; 256];
+    let mut mask = 0;
+    while mask < 256 {
+        let (mut l, mut n) = (0, 0);
+        while l < 8 {
+            if mask >> l & 1 == 1 {
+                table[mask][n] = l as u8;
+                n += 1;
+            }
+            l += 1;
+        }
+        mask += 1;
+    }
+    table
+};
 
 const _: () = assert!(
     std::mem::size_of::<Pair>() == 16 && std::mem::offset_of!(Pair, i) == 0 && std::mem::offset_of!(Pair, j) == 4,
@@ -529,7 +632,7 @@ unsafe fn rows3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
 }
 
 /// [`rows3_avx512`] with AVX2: the same 256-bit rows, transposed four at a time
-/// ([`four_rows_avx2`]); used for x, v and ω in the AVX2 batch (its pick is scalar). With
+/// ([`four_rows_avx2`]); used for x, v and ω in the AVX2 batch. With
 /// `PAIR_KERNEL=avx2` on the Skylake-SP machine measured, the step took 0.944x the time
 /// (`benches/ab_steps.sh`, 10 rounds on the 29 000 bed; 0.927x with the order swapped), the
 /// same bits; callgrind counts 10.9 % fewer instructions per step.
@@ -977,17 +1080,26 @@ mod tests {
         evaluate_pairs(&mut list, &inp, &mut f, &mut t, PairKernel::best(), true, false, f64::INFINITY);
     }
 
-    /// The AVX-512 pick takes exactly the pairs the scalar rule takes, in order, at every
-    /// offset in the list: touching exactly (d² = (r_i + r_j)², on a grid of quarter units,
-    /// so no rounding), apart, overlapping, with and without a record, and with a NaN
+    /// The AVX-512 and AVX2 picks take exactly the pairs the scalar rule takes, in order, at
+    /// every offset in the list: touching exactly (d² = (r_i + r_j)², on a grid of quarter
+    /// units, so no rounding), apart, overlapping, with and without a record, and with a NaN
     /// position (picked, as `!(d² > s²)` is true for NaN).
     #[cfg(target_arch = "x86_64")]
     #[test]
-    fn the_avx512_pick_is_the_scalar_pick() {
-        if !PairKernel::Avx512.available() {
-            eprintln!("no AVX-512 on this CPU: nothing to compare");
+    fn the_vector_picks_are_the_scalar_pick() {
+        let kernels: Vec<PairKernel> =
+            [PairKernel::Avx512, PairKernel::Avx2].into_iter().filter(|k| k.available()).collect();
+        if kernels.is_empty() {
+            eprintln!("neither AVX-512 nor AVX2 on this CPU: nothing to compare");
             return;
         }
+        type Pick8 = unsafe fn(&[Pair], usize, &[Vec3], &[f64], f64, &mut [u32], usize) -> usize;
+        let pick8 = |kernel: PairKernel| -> Pick8 {
+            match kernel {
+                PairKernel::Avx512 => pick8_avx512,
+                _ => pick8_avx2,
+            }
+        };
         let mut rng = seeded_rng(5);
         let mut q = |n: f64| (uniform(&mut rng) * n).floor() * 0.25;
         let n = 24;
@@ -1038,29 +1150,39 @@ mod tests {
         assert!(fast > 10 && fast + 10 < pairs.len() - W, "{fast} chunks of eight need no distance");
         let near_apart = bounded.iter().filter(|p| !p.active && p.gap_bound as f64 <= reach && !rule_s(p)).count();
         assert!(near_apart >= 3, "{near_apart} pairs within the reach but apart");
-        let same_picks = |pairs: &[Pair], x: &[Vec3], reach: f64, rule: &dyn Fn(&Pair) -> bool| {
-            for k0 in 0..=pairs.len() - W {
-                for n0 in [0, 3, 7] {
-                    let mut picked = [u32::MAX; 2 * W];
-                    // SAFETY: the CPU has AVX-512 (checked above).
-                    let n1 = unsafe { pick8_avx512(pairs, k0, x, &radius, reach, &mut picked, n0) };
-                    let want: Vec<u32> = (k0..k0 + W).filter(|&k| rule(&pairs[k])).map(|k| k as u32).collect();
-                    assert_eq!(&picked[n0..n1], &want[..], "pairs {k0}..{}, {n0} picked before", k0 + W);
-                    assert!(picked[..n0].iter().all(|&k| k == u32::MAX), "the earlier picks are kept");
+        for &kernel in &kernels {
+            let same_picks = |pairs: &[Pair], x: &[Vec3], reach: f64, rule: &dyn Fn(&Pair) -> bool| {
+                for k0 in 0..=pairs.len() - W {
+                    for n0 in [0, 3, 7] {
+                        let mut picked = [u32::MAX; 2 * W];
+                        // SAFETY: the CPU has the kernel's instructions (filtered above).
+                        let n1 = unsafe { pick8(kernel)(pairs, k0, x, &radius, reach, &mut picked, n0) };
+                        let want: Vec<u32> = (k0..k0 + W).filter(|&k| rule(&pairs[k])).map(|k| k as u32).collect();
+                        let at = format!("{kernel:?}: pairs {k0}..{}, {n0} picked before", k0 + W);
+                        assert_eq!(&picked[n0..n1], &want[..], "{at}");
+                        assert!(picked[..n0].iter().all(|&k| k == u32::MAX), "{at}: the earlier picks are kept");
+                    }
                 }
-            }
-        };
-        same_picks(&pairs, &x, f64::INFINITY, &rule);
-        same_picks(&bounded, &xs, reach, &rule_s);
-        // A slot outside the particles stops it before a load reads there.
-        let mut bad = pairs.clone();
-        bad[13].j = n as u32;
-        let caught = std::panic::catch_unwind(|| {
-            // SAFETY: as above.
-            unsafe { pick8_avx512(&bad, 8, &x, &radius, f64::INFINITY, &mut [0; 2 * W], 0) }
-        });
-        let message = caught.expect_err("a panic").downcast::<String>().expect("a message");
-        assert!(message.contains("a slot is out of the 24 particles"), "{message}");
+            };
+            same_picks(&pairs, &x, f64::INFINITY, &rule);
+            same_picks(&bounded, &xs, reach, &rule_s);
+            // A slot outside the particles stops it before a load reads there: the AVX-512
+            // pick checks every slot (pair 13 has a record), the AVX2 pick those it reads
+            // (pair 12 has none; the batch checks the others).
+            let mut bad = pairs.clone();
+            let (k, expected) = match kernel {
+                PairKernel::Avx512 => (13, "a slot is out of the 24 particles"),
+                _ => (12, "out of bounds"),
+            };
+            assert_eq!(bad[k].active, kernel == PairKernel::Avx512);
+            bad[k].j = n as u32;
+            let caught = std::panic::catch_unwind(|| {
+                // SAFETY: as above.
+                unsafe { pick8(kernel)(&bad, 8, &x, &radius, f64::INFINITY, &mut [0; 2 * W], 0) }
+            });
+            let message = caught.expect_err("a panic").downcast::<String>().expect("a message");
+            assert!(message.contains(expected), "{kernel:?}: {message}");
+        }
     }
 
     /// The 256-bit rows and their transposes (AVX-512 and AVX2) give every lane's vector,
