@@ -109,10 +109,13 @@ pub struct PairInputs<'a> {
 /// rounds): within the noise of that sitting, so the threshold stayed.
 pub const PREFETCH_FROM: usize = 1 << 14;
 
-/// How many candidates ahead of the batch the prefetch reads (8, 12 and 16 pairs of the
-/// list ahead of the pick measured the same at 3·10^5 particles, when the pick and the
-/// batches ran in one loop; 24 was 1.02x and 48 1.06x as long as 12).
-pub const PREFETCH_AHEAD: usize = 16;
+/// How many candidates ahead of the batch the prefetch reads. On the Skylake-SP machine, 8,
+/// 12 and 16 pairs of the list ahead of the pick measured the same at 3·10^5 particles, when
+/// the pick and the batches ran in one loop (24 was 1.02x and 48 1.06x as long as 12). On the
+/// AMD EPYC (Zen 3) machine, with the AVX2 pick, on the 29 000 bed (`benches/ab_steps.sh`, 14
+/// rounds each): 8 made the step 0.880x as long as 16 (0.896x with the order swapped), 4
+/// 0.900x, 32 1.008x, and no batch prefetch at all 0.907x (the same as 8, side by side).
+pub const PREFETCH_AHEAD: usize = 8;
 
 /// Evaluate every pair of `list` with `kernel` (which must be [`PairKernel::available`]).
 /// `f` and `t` (slot order) receive each particle's sum over the contacts of its own
