@@ -813,14 +813,27 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
     let ([xi, xj], [vi, vj], [wi, wj]) = {
         let n_particles = inp.x.len(); // also that of v and ω (`evaluate_pairs` checks)
         let fits = VEX && i.iter().chain(&j).all(|&s| s + 1 < n_particles);
+        // Direct calls, not through a closure: a closure that the compiler does not inline
+        // (as it did not once `batch` grew) lacks the target features and calls each
+        // intrinsic out of line (the step took 3x as long).
         if HW && fits {
             // SAFETY: HW is set only in the AVX-512 build; every slot and the next are in x, v, ω.
-            let rows = |a: &[Vec3]| unsafe { [rows3_avx512(a, &i), rows3_avx512(a, &j)] };
-            (rows(inp.x), rows(inp.v), rows(inp.omega))
+            unsafe {
+                (
+                    [rows3_avx512(inp.x, &i), rows3_avx512(inp.x, &j)],
+                    [rows3_avx512(inp.v, &i), rows3_avx512(inp.v, &j)],
+                    [rows3_avx512(inp.omega, &i), rows3_avx512(inp.omega, &j)],
+                )
+            }
         } else if fits {
             // SAFETY: VEX is set only in the AVX2 and AVX-512 builds; the slots as above.
-            let rows = |a: &[Vec3]| unsafe { [rows3_avx2(a, &i), rows3_avx2(a, &j)] };
-            (rows(inp.x), rows(inp.v), rows(inp.omega))
+            unsafe {
+                (
+                    [rows3_avx2(inp.x, &i), rows3_avx2(inp.x, &j)],
+                    [rows3_avx2(inp.v, &i), rows3_avx2(inp.v, &j)],
+                    [rows3_avx2(inp.omega, &i), rows3_avx2(inp.omega, &j)],
+                )
+            }
         } else {
             by_scalars()
         }
