@@ -344,15 +344,38 @@ fn pick<const HW: bool, const VEX: bool>(
         if !pr.active && pr.gap_bound as f64 > b.reach {
             continue; // cannot touch (see `pairs::reach`)
         }
-        let (i, j) = (pr.i as usize, pr.j as usize);
-        let sum = inp.radius[i] + inp.radius[j];
-        let d2 = x[i].distance_squared(x[j]);
         picked[n] = k as u32;
-        #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the law's test, NaN included
-        let pick = pr.active | !(d2 > sum * sum);
+        // `|`, not `||`: the distance of a pair with a record too, without a branch.
+        let pick = pr.active | touches(pr, x, inp.radius);
         n += usize::from(pick); // branch-free
     }
     n
+}
+
+/// The law's creation rule for a pair without a record: its spheres touch,
+/// `!(|x_i − x_j|² > (r_i + r_j)²)` (so NaN touches), the distance squared as
+/// ((dx·dx + dy·dy) + dz·dz). Panics when a slot is out of `x` or `radius`.
+#[inline(always)]
+fn touches(pr: &Pair, x: &[Vec3], radius: &[f64]) -> bool {
+    let (i, j) = (pr.i as usize, pr.j as usize);
+    let sum = radius[i] + radius[j];
+    let d2 = x[i].distance_squared(x[j]);
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the law's test, NaN included
+    let touch = !(d2 > sum * sum);
+    touch
+}
+
+/// The vector picks' test of the lanes set in `near` (pairs `chunk[l]` without a record
+/// whose gap bound is within the reach), one by one by [`touches`]: the touching lanes' bits.
+#[inline(always)]
+fn touching_lanes(chunk: &[Pair; W], mut near: u8, x: &[Vec3], radius: &[f64]) -> u8 {
+    let mut touching = 0;
+    while near != 0 {
+        let l = near.trailing_zeros() as usize; // below 8: near is a non-zero u8
+        near &= near - 1;
+        touching |= u8::from(touches(&chunk[l % W], x, radius)) << l; // `% W`: no bounds check
+    }
+    touching
 }
 
 /// The pick of pairs `k0..k0 + 8` by AVX-512: appends the picked pair indices, in order,
@@ -391,10 +414,11 @@ unsafe fn pick8_avx512(
     n: usize,
 ) -> usize {
     use std::arch::x86_64::*;
-    assert!(k0 + W <= pairs.len() && n + W <= picked.len());
-    // The eight records (16 bytes each, repr(C)) in two 512-bit loads: qword 2l is pair l's
-    // (i, j) word, i in the low half, and qword 2l + 1 its (gap_bound, params, active, pad).
-    let at = pairs.as_ptr().add(k0) as *const __m512i;
+    assert!(n + W <= picked.len());
+    let chunk: &[Pair; W] = pairs[k0..k0 + W].try_into().expect("eight pairs"); // panics past the list
+                                                                                // The eight records (16 bytes each, repr(C)) in two 512-bit loads: qword 2l is pair l's
+                                                                                // (i, j) word, i in the low half, and qword 2l + 1 its (gap_bound, params, active, pad).
+    let at = chunk.as_ptr() as *const __m512i;
     let (lo, hi) = (_mm512_loadu_si512(at as *const _), _mm512_loadu_si512(at.add(1) as *const _));
     let ij = _mm512_permutex2var_epi64(lo, _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0), hi);
     let meta = _mm512_permutex2var_epi64(lo, _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1), hi);
@@ -417,20 +441,7 @@ unsafe fn pick8_avx512(
     }
     // The others (about one pair in eight, in a third of the chunks on the 29 000 bed) by
     // the scalar test of `pick`, pair by pair.
-    let mut pick = active;
-    let mut near = !(active | far);
-    while near != 0 {
-        let l = near.trailing_zeros() as usize;
-        near &= near - 1;
-        // SAFETY (get_unchecked): k0 + 8 <= len (asserted), and every slot was checked above.
-        let pr = pairs.get_unchecked(k0 + l);
-        let (i, j) = (pr.i as usize, pr.j as usize);
-        let sum = radius.get_unchecked(i) + radius.get_unchecked(j);
-        let d2 = x.get_unchecked(i).distance_squared(*x.get_unchecked(j));
-        #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the law's test, NaN included
-        let touch = !(d2 > sum * sum);
-        pick |= u8::from(touch) << l;
-    }
+    let pick = active | touching_lanes(chunk, !(active | far), x, radius);
     _mm256_storeu_si256(out, _mm256_maskz_compress_epi32(pick, ks));
     n + pick.count_ones() as usize
 }
@@ -460,10 +471,11 @@ unsafe fn pick8_avx2(
     n: usize,
 ) -> usize {
     use std::arch::x86_64::*;
-    assert!(k0 + W <= pairs.len() && n + W <= picked.len());
-    // Vector m holds the records of pairs 2m and 2m + 1 as eight 32-bit words: per 128-bit
-    // half [i j gap_bound meta] (meta: params, active, pad).
-    let at = pairs.as_ptr().add(k0) as *const __m256i;
+    assert!(n + W <= picked.len());
+    let chunk: &[Pair; W] = pairs[k0..k0 + W].try_into().expect("eight pairs"); // panics past the list
+                                                                                // Vector m holds the records of pairs 2m and 2m + 1 as eight 32-bit words: per 128-bit
+                                                                                // half [i j gap_bound meta] (meta: params, active, pad).
+    let at = chunk.as_ptr() as *const __m256i;
     let r0 = _mm256_castsi256_ps(_mm256_loadu_si256(at));
     let r1 = _mm256_castsi256_ps(_mm256_loadu_si256(at.add(1)));
     let r2 = _mm256_castsi256_ps(_mm256_loadu_si256(at.add(2)));
@@ -483,20 +495,7 @@ unsafe fn pick8_avx2(
     let far_lo = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(_mm256_cvtps_pd(_mm256_castps256_ps128(gap)), r));
     let far_hi = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(_mm256_cvtps_pd(_mm256_extractf128_ps::<1>(gap)), r));
     let far = (far_lo | far_hi << 4) as u8;
-    let mut pick = active;
-    let mut near = !(active | far);
-    while near != 0 {
-        let l = near.trailing_zeros() as usize;
-        near &= near - 1;
-        // SAFETY (get_unchecked): k0 + 8 <= len (asserted); the slots are checked by indexing.
-        let pr = pairs.get_unchecked(k0 + l);
-        let (i, j) = (pr.i as usize, pr.j as usize);
-        let sum = radius[i] + radius[j];
-        let d2 = x[i].distance_squared(x[j]);
-        #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the law's test, NaN included
-        let touch = !(d2 > sum * sum);
-        pick |= u8::from(touch) << l;
-    }
+    let pick = active | touching_lanes(chunk, !(active | far), x, radius);
     let lanes = _mm256_cvtepu8_epi32(_mm_loadl_epi64(COMPRESS.as_ptr().add(pick as usize) as *const __m128i));
     let out = picked.as_mut_ptr().add(n) as *mut __m256i;
     _mm256_storeu_si256(out, _mm256_add_epi32(_mm256_set1_epi32(k0 as i32), lanes));
