@@ -34,7 +34,7 @@ fn main() {
     let wall = t0.elapsed().as_secs_f64();
     let n = world.particles().len() as f64;
     let pl = world.pair_list();
-    let spilled: usize = pl.spills.iter().map(|s| s.list.len()).sum();
+    let spilled: usize = pl.spills.iter().map(|s| s.len()).sum();
     let touching = pl.force.iter().filter(|f| **f != indentdem_core::Vec3::ZERO).count();
     println!(
         "{} pairs, {} with a contact record, {} with a force; {} spilled to a later block ({:.1} % of those with a force)",

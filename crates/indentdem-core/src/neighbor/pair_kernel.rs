@@ -178,6 +178,8 @@ pub fn evaluate_pairs(
             f: f_b,
             t: t_b,
             spills,
+            n_blocks,
+            size,
         });
     }
     crate::parallel::map_blocks(
@@ -197,7 +199,6 @@ pub fn evaluate_pairs(
                 (_, false) => block::<false, false, false>(&mut blk, inp),
                 (_, true) => block::<false, false, true>(&mut blk, inp),
             }
-            blk.spills.group(n_blocks, size);
         },
     );
 }
@@ -246,6 +247,10 @@ struct Block<'a> {
     f: &'a mut [Vec3],
     t: &'a mut [Vec3],
     spills: &'a mut Spills,
+    /// Blocks in the list.
+    n_blocks: usize,
+    /// Particles per block.
+    size: usize,
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -276,7 +281,7 @@ const SEGMENT: usize = 256;
 fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
     b.f.fill(Vec3::ZERO);
     b.t.fill(Vec3::ZERO);
-    b.spills.list.clear();
+    b.spills.clear(b.n_blocks, b.size);
     // Fewer than W left over, at most SEGMENT picked, and room for the AVX-512 pick's
     // store of eight.
     let mut picked = [0u32; SEGMENT + 2 * W];
@@ -883,7 +888,7 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
             b.f[j] += -f;
             b.t[j] += t_j;
         } else {
-            b.spills.list.push(Spill { slot: pr.j, f: -f, t: t_j });
+            b.spills.push(Spill { slot: pr.j, f: -f, t: t_j });
         }
     }
 }
@@ -949,7 +954,7 @@ mod tests {
         assert_eq!(bits(&a.0.force), bits(&b.0.force), "{kernel:?}: pair forces");
         assert_eq!((bits(&a.1), bits(&a.2)), (bits(&b.1), bits(&b.2)), "{kernel:?}: sums");
         for (sa, sb) in a.0.spills.iter().zip(&b.0.spills) {
-            assert_eq!((&sa.list, &sa.start), (&sb.list, &sb.start), "{kernel:?}: spills");
+            assert_eq!(sa, sb, "{kernel:?}: spills");
         }
     }
 
@@ -1008,7 +1013,7 @@ mod tests {
             let (a, b, unrecorded) = (run(false, true), run(true, true), run(false, false));
             let active = a.0.active_count();
             assert!(active > 500 && a.1.iter().any(|f| *f != Vec3::ZERO), "{active} contacts");
-            assert!(a.0.spills.iter().any(|s| !s.list.is_empty()), "some contacts reach a later block");
+            assert!(a.0.spills.iter().any(|s| !s.is_empty()), "some contacts reach a later block");
             assert_same_pass(&a, &b, kernel);
             // Without recording: the same histories and sums, no pair force written.
             let c = unrecorded;

@@ -6,7 +6,7 @@
 //! thread count; [`block_size`]). A block's pairs (those whose first particle is in the block) are
 //! evaluated in pair order by one task, which adds each contact to both particles when
 //! both are in the block, and otherwise writes the second particle's share to the
-//! block's spill list. Then every block adds, to its own particles, the spills sent to it
+//! block's spill list for the second particle's block. Then every block adds, to its own particles, the spills sent to it
 //! by earlier blocks, in block order and pair order, and then its wall contacts. So each
 //! particle's sum has one fixed order: its own block's contacts in pair order, the other
 //! blocks' spills, the walls.
@@ -117,53 +117,47 @@ pub struct Spill {
     pub t: Vec3,
 }
 
-/// The spills of one block, grouped by target block (stably, so pair order is kept).
-#[derive(Clone, Debug, Default)]
+/// The spills of one block, by target block, each target's in pair order. Pushed straight
+/// to their target's list: on the 29 000 bed (AVX2) the step took 0.973x the time of
+/// pushing them to one list and grouping that by a counting sort after the block (12 runs
+/// alternating the two every 20 steps in one process, 0.952–0.983).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Spills {
-    /// Spills sorted by target block.
-    pub list: Vec<Spill>,
-    /// `start[c]..start[c + 1]`: the spills to block c.
-    pub start: Vec<u32>,
-    /// Scratch of the grouping (reused every step).
-    unsorted: Vec<Spill>,
+    /// `to[c]`: the spills to block c, in pair order (lists reused every step).
+    to: Vec<Vec<Spill>>,
+    /// log2 of the block size: the target block of slot s is s >> shift (a division per
+    /// spill would cost tens of cycles; the block size is a power of two, [`block_size`]).
+    shift: u32,
 }
 
 impl Spills {
-    /// Group `list` by target block (`n_blocks` blocks of `block` slots, a power of two:
-    /// [`block_size`]); a stable counting sort.
-    pub fn group(&mut self, n_blocks: usize, block: usize) {
+    /// Empty lists for a pass over `n_blocks` blocks of `block` slots.
+    pub fn clear(&mut self, n_blocks: usize, block: usize) {
         assert!(block.is_power_of_two(), "blocks of {block} slots: not a power of two");
-        // The target block by a shift: the divisor is not known at compile time, and a
-        // division per spill costs tens of cycles.
-        let shift = block.trailing_zeros();
-        self.start.clear();
-        self.start.resize(n_blocks + 1, 0);
-        for s in &self.list {
-            self.start[(s.slot >> shift) as usize + 1] += 1;
-        }
-        for c in 0..n_blocks {
-            self.start[c + 1] += self.start[c];
-        }
-        std::mem::swap(&mut self.list, &mut self.unsorted);
-        self.list.clear();
-        self.list.resize(self.unsorted.len(), Spill::default());
-        // start[c] serves as block c's cursor, ending at its end, which is start[c + 1]...
-        for s in &self.unsorted {
-            let at = &mut self.start[(s.slot >> shift) as usize];
-            self.list[*at as usize] = *s;
-            *at += 1;
-        }
-        // ...so shifting by one restores the starts.
-        self.start.copy_within(0..n_blocks, 1);
-        self.start[0] = 0;
+        self.shift = block.trailing_zeros();
+        self.to.resize_with(n_blocks, Vec::new);
+        self.to.iter_mut().for_each(Vec::clear);
+    }
+
+    /// Add a spill to its target block's list (panics if the slot is beyond the blocks).
+    #[inline(always)]
+    pub fn push(&mut self, s: Spill) {
+        self.to[(s.slot >> self.shift) as usize].push(s);
     }
 
     /// The spills to block `c`.
     pub fn to_block(&self, c: usize) -> &[Spill] {
-        match (self.start.get(c), self.start.get(c + 1)) {
-            (Some(&a), Some(&b)) => &self.list[a as usize..b as usize],
-            _ => &[],
-        }
+        self.to.get(c).map_or(&[], |v| &v[..])
+    }
+
+    /// How many spills in all.
+    pub fn len(&self) -> usize {
+        self.to.iter().map(Vec::len).sum()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.to.iter().all(Vec::is_empty)
     }
 }
 
