@@ -19,7 +19,9 @@ pub struct StageCounters {
     /// Particle–wall contact forces and wall loads.
     pub walls_ns: u64,
     /// Summing contact forces per particle, the second half kick and the wall loads (and
-    /// the next step's first half kick and drift, when done ahead).
+    /// the next step's first half kick and drift, when done ahead). On one thread a step
+    /// that runs ahead does this for each block right after the block's pair pass; the
+    /// time of those parts is counted here, the rest in `pairs_ns`.
     pub gather_ns: u64,
 }
 

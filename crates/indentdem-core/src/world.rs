@@ -37,11 +37,12 @@ use crate::contact::batch::LawConsts;
 use crate::contact::{self, kinematics, ContactHistory, PairConst};
 use crate::counters::{Lap, StageCounters};
 use crate::error::{require_finite_vec, require_positive, Error, Result};
-use crate::finish::{self, FinishConsts, Finished, NextBlock, ParticleData};
+use crate::finish::{self, FinishConsts, Finished, NextBlock, ParticleData, Velocities};
 use crate::integrate::{self, Found, Problem};
 use crate::materials::{MaterialTable, WallMaterial};
 use crate::math::Vec3;
 use crate::neighbor::pair_kernel::{self, PairInputs};
+use crate::neighbor::pairs::Spills;
 use crate::neighbor::{CellGrid, Pair, PairKernel, PairList};
 use crate::particles::{ParticleInit, Particles};
 use crate::stop::StopCondition;
@@ -557,10 +558,19 @@ impl World {
         let ahead = more && !stops.iter().any(|c| !c.reads_particles() && self.stop_met(c));
         let rest = ahead && stops.iter().any(StopCondition::reads_particles);
         // 6. particle–particle contacts; their forces are kept when this step may end the run.
-        self.compute_pairs(!ahead || rest, max_d2);
-        self.counters.pairs_ns += lap.lap();
         // 7. finish and second half kick, with the guard; ahead when the next step is sure.
-        let done = self.finish(ahead, rest);
+        // On one thread, when ahead, 7 follows 6 block by block (`pairs_then_finish`).
+        let record = !ahead || rest;
+        let done = if ahead && self.threads() == 1 {
+            let (done, finish_ns) = self.pairs_then_finish(record, max_d2, rest);
+            self.counters.pairs_ns += lap.lap().saturating_sub(finish_ns);
+            self.counters.gather_ns += finish_ns;
+            done
+        } else {
+            self.compute_pairs(record, max_d2);
+            self.counters.pairs_ns += lap.lap();
+            self.finish(ahead, rest)
+        };
         self.time += dt;
         self.step += 1;
         self.counters.steps += 1;
@@ -889,8 +899,7 @@ impl World {
         let (pl, walls, wi, x_ref) = (&self.pairs, &self.walls, &self.wall_index, &self.x_ref);
         let block = pl.block;
         debug_assert_eq!(block, crate::neighbor::pairs::block_size(n), "the energy's blocks are the list's");
-        let c =
-            FinishConsts { dt: self.cfg.dt, g: self.cfg.gravity, lo: self.cfg.domain_lo, hi: self.cfg.domain_hi, rest };
+        let c = self.finish_consts(rest);
         let kernel = self.kernel;
         let p = &mut self.particles;
         let data = ParticleData {
@@ -901,48 +910,84 @@ impl World {
             inv_inertia: &p.inv_inertia,
             radius: &p.radius,
         };
-        let next: Vec<Option<NextBlock>> = if ahead {
+        let vel: Vec<Velocities> = if ahead {
             let a = &mut self.ahead;
-            a.x.chunks_mut(block)
-                .zip(a.v.chunks_mut(block))
-                .zip(a.omega.chunks_mut(block))
-                .map(|((x, v), w)| Some(NextBlock { x, v, w }))
+            p.v.chunks(block)
+                .zip(p.omega.chunks(block))
+                .zip(a.x.chunks_mut(block).zip(a.v.chunks_mut(block)).zip(a.omega.chunks_mut(block)))
+                .map(|((v, w), ((x, nv), nw))| Velocities::Ahead { v, w, next: NextBlock { x, v: nv, w: nw } })
                 .collect()
         } else {
-            (0..pl.block_count()).map(|_| None).collect()
+            p.v.chunks_mut(block).zip(p.omega.chunks_mut(block)).map(|(v, w)| Velocities::Kick { v, w }).collect()
         };
-        let jobs: Vec<_> =
-            p.f.chunks_mut(block)
-                .zip(p.torque.chunks_mut(block))
-                .zip(p.v.chunks_mut(block))
-                .zip(p.omega.chunks_mut(block))
-                .zip(next)
-                .enumerate()
-                .collect();
+        let jobs: Vec<_> = p.f.chunks_mut(block).zip(p.torque.chunks_mut(block)).zip(vel).enumerate().collect();
         let blocks = crate::parallel::map_blocks(
             jobs,
-            |(_, ((((f, _), _), _), _))| f.len(),
-            |(k, ((((f, t), v), w), next))| {
-                let first = k * block;
-                for earlier in &pl.spills[..k] {
-                    for s in earlier.to_block(k) {
-                        let local = s.slot as usize - first;
-                        f[local] += s.f;
-                        t[local] += s.t;
-                    }
-                }
-                for &(slot, wall, idx) in wi.of_slots(first, first + f.len()) {
-                    let wc = &walls[wall as usize].contacts[idx as usize];
-                    if wc.active {
-                        f[slot as usize - first] += wc.force;
-                        t[slot as usize - first] += wc.torque;
-                    }
-                }
-                finish::finish_block(kernel, &mut finish::Block { first, f, t, v, w, next }, &data, &c)
-            },
+            |(_, ((f, _), _))| f.len(),
+            |(k, ((f, t), vel))| finish_block(k, block, f, t, vel, &pl.spills[..k], walls, wi, &data, &c, kernel),
         );
         // In block order, so the energy has the bits of Particles::kinetic_energy.
         blocks.into_iter().fold(Finished::default(), Finished::then)
+    }
+
+    /// Steps 6 and 7 of a step that runs ahead, on one thread: each block's pair pass and
+    /// right after it the block's step 7, in block order (by then every earlier block has
+    /// sent its spills, and only earlier blocks send any), while its sums and its
+    /// particles' state are still in the cache; the same operations in the same order as
+    /// [`World::compute_pairs`] then [`World::finish`], so the same bits. Also returns the
+    /// time of the blocks' step 7 [ns].
+    ///
+    /// Measured in one process alternating this with the two passes every 10–20 steps
+    /// (AVX2, AMD EPYC): the step 0.940x as long on a 319 000-particle bed (10 runs,
+    /// 0.916–0.997), where the separate pass 7 found the blocks' data out of the caches,
+    /// and the same on the 29 000 bed (1.001, 16 runs, 0.972–1.024).
+    fn pairs_then_finish(&mut self, record: bool, max_d2: f64, rest: bool) -> (Finished, u64) {
+        let n = self.particles.len();
+        self.ahead.resize(n);
+        let c = self.finish_consts(rest);
+        let (kernel, walls, wi, x_ref) = (self.kernel, &self.walls, &self.wall_index, &self.x_ref);
+        let p = &mut self.particles;
+        let inputs =
+            PairInputs { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, laws: &self.laws, dt: self.cfg.dt };
+        let data = ParticleData {
+            x: &p.x,
+            x_ref,
+            mass: &p.mass,
+            inv_mass: &p.inv_mass,
+            inv_inertia: &p.inv_inertia,
+            radius: &p.radius,
+        };
+        let prefetch = n >= pair_kernel::PREFETCH_FROM;
+        let reach = crate::neighbor::pairs::reach(max_d2);
+        let block = self.pairs.block;
+        let a = &mut self.ahead;
+        let mut next = a.x.chunks_mut(block).zip(a.v.chunks_mut(block)).zip(a.omega.chunks_mut(block));
+        let (v, omega) = (&p.v, &p.omega);
+        let blocks = pair_kernel::evaluate_pairs_then(
+            &mut self.pairs,
+            &inputs,
+            &mut p.f,
+            &mut p.torque,
+            kernel,
+            record,
+            prefetch,
+            reach,
+            |k, f, t, earlier| {
+                let mut lap = Lap::start();
+                let ((x, nv), nw) = next.next().expect("one next-state block per block");
+                let slots = k * block..k * block + f.len();
+                let vel =
+                    Velocities::Ahead { v: &v[slots.clone()], w: &omega[slots], next: NextBlock { x, v: nv, w: nw } };
+                let done = finish_block(k, block, f, t, vel, earlier, walls, wi, &data, &c, kernel);
+                (done, lap.lap())
+            },
+        );
+        let finish_ns = blocks.iter().map(|b| b.1).sum();
+        (blocks.into_iter().map(|b| b.0).fold(Finished::default(), Finished::then), finish_ns)
+    }
+
+    fn finish_consts(&self, rest: bool) -> FinishConsts {
+        FinishConsts { dt: self.cfg.dt, g: self.cfg.gravity, lo: self.cfg.domain_lo, hi: self.cfg.domain_hi, rest }
     }
 
     /// The second half kick alone, from the finished sums (after a pass that ran ahead).
@@ -972,6 +1017,39 @@ impl World {
             w.load = load;
         }
     }
+}
+
+/// Step 7 for block `k` (`block` slots from `k · block`; `f`, `t` its sums of its own
+/// contacts): add the spills of the earlier blocks (`earlier`, in block order) and the wall
+/// contacts (in wall order), then finish its particles.
+#[allow(clippy::too_many_arguments)]
+fn finish_block(
+    k: usize,
+    block: usize,
+    f: &mut [Vec3],
+    t: &mut [Vec3],
+    vel: Velocities,
+    earlier: &[Spills],
+    walls: &[Wall],
+    wi: &WallIndex,
+    data: &ParticleData,
+    c: &FinishConsts,
+    kernel: PairKernel,
+) -> Finished {
+    let first = k * block;
+    for s in earlier.iter().flat_map(|e| e.to_block(k)) {
+        let local = s.slot as usize - first;
+        f[local] += s.f;
+        t[local] += s.t;
+    }
+    for &(slot, wall, idx) in wi.of_slots(first, first + f.len()) {
+        let wc = &walls[wall as usize].contacts[idx as usize];
+        if wc.active {
+            f[slot as usize - first] += wc.force;
+            t[slot as usize - first] += wc.torque;
+        }
+    }
+    finish::finish_block(kernel, &mut finish::Block { first, f, t, vel }, data, c)
 }
 
 /// The next step's drifted state, written by step 7 when it runs ahead, then swapped in.

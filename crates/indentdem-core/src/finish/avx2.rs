@@ -6,7 +6,7 @@
 //! (per four particles, seven permutes and six blends). The same operations in the same
 //! order as the scalar path, so the same bits; the guard as in [`super::avx512`].
 
-use super::{Block, FinishConsts, Finished, ParticleData};
+use super::{Block, FinishConsts, Finished, ParticleData, Velocities};
 use crate::contact::lanes::W;
 use crate::math::Vec3;
 use std::arch::x86_64::*;
@@ -137,7 +137,7 @@ pub(super) unsafe fn lanes(
     let (inv_m, inv_i) = (load(p.inv_mass, i), load(p.inv_inertia, i));
     let dv = map2(map2(map2(load3(b.f, local), spread(inv_m), mul), pattern(c.g), add), half6, mul);
     let dw = map2(map2(load3(b.t, local), half6, mul), spread(inv_i), mul);
-    let (v_now, w_now) = (map2(load3(b.v, local), dv, add), map2(load3(b.w, local), dw, add));
+    let (v_now, w_now) = (map2(load3(b.vel.v(), local), dv, add), map2(load3(b.vel.w(), local), dw, add));
     // integrate::kick_problem: (|v|²·Δt)·Δt ≤ (0.25·r)·r, and a finite ω.
     let speed2 = length_squared(v_now);
     let r = load(p.radius, i);
@@ -147,11 +147,14 @@ pub(super) unsafe fn lanes(
     if !all(step2, room, |a, b| _mm256_cmp_pd::<_CMP_LE_OQ>(a, b)) || !moderate(w_now) {
         return false;
     }
-    let Some(nb) = &mut b.next else {
-        store3(b.v, local, v_now);
-        store3(b.w, local, w_now);
-        rest_measures(p, c, i, speed2, w_now, inv_i, out);
-        return true;
+    let nb = match &mut b.vel {
+        Velocities::Kick { v, w } => {
+            store3(v, local, v_now);
+            store3(w, local, w_now);
+            rest_measures(p, c, i, speed2, w_now, inv_i, out);
+            return true;
+        }
+        Velocities::Ahead { next, .. } => next,
     };
     // integrate::kick_drift_one and its guard: inside [lo, hi] and finite v, ω.
     let (v_new, w_new) = (map2(v_now, dv, add), map2(w_now, dw, add));

@@ -12,7 +12,7 @@
 //! one that does not (or holds a component that large) goes to the scalar path, which
 //! decides, as for any other finding.
 
-use super::{Block, FinishConsts, Finished, ParticleData};
+use super::{Block, FinishConsts, Finished, ParticleData, Velocities};
 use crate::contact::lanes::W;
 use crate::math::Vec3;
 use std::arch::x86_64::*;
@@ -130,7 +130,7 @@ pub(super) unsafe fn lanes(
     let dw =
         map2(map2(load3(b.t, local), half3, |t, h| _mm512_mul_pd(t, h)), spread(inv_i), |a, m| _mm512_mul_pd(a, m));
     let add = |a: __m512d, b: __m512d| _mm512_add_pd(a, b);
-    let (v_now, w_now) = (map2(load3(b.v, local), dv, add), map2(load3(b.w, local), dw, add));
+    let (v_now, w_now) = (map2(load3(b.vel.v(), local), dv, add), map2(load3(b.vel.w(), local), dw, add));
     // integrate::kick_problem: (|v|²·Δt)·Δt ≤ (0.25·r)·r, and a finite ω.
     let speed2 = length_squared(v_now);
     let r = load(p.radius, i);
@@ -139,11 +139,14 @@ pub(super) unsafe fn lanes(
     if slow != 0xff || !moderate(w_now) {
         return false;
     }
-    let Some(nb) = &mut b.next else {
-        store3(b.v, local, v_now);
-        store3(b.w, local, w_now);
-        rest_measures(p, c, i, speed2, w_now, inv_i, out);
-        return true;
+    let nb = match &mut b.vel {
+        Velocities::Kick { v, w } => {
+            store3(v, local, v_now);
+            store3(w, local, w_now);
+            rest_measures(p, c, i, speed2, w_now, inv_i, out);
+            return true;
+        }
+        Velocities::Ahead { next, .. } => next,
     };
     // integrate::kick_drift_one and its guard: inside [lo, hi] and finite v, ω.
     let (v_new, w_new) = (map2(v_now, dv, add), map2(w_now, dw, add));

@@ -71,8 +71,36 @@ pub(crate) struct NextBlock<'a> {
     pub w: &'a mut [Vec3],
 }
 
-/// One block: slot of its first particle, its finished sums [N, N·m], its velocities
-/// (updated by the kick unless the step runs ahead), and the next state when it does.
+/// A block's velocities: kicked in place, or only read when the step runs ahead and the
+/// next step's state goes to `next` (so a pass that reads every particle's velocity, the
+/// pair pass, can run beside it: see `World::pairs_then_finish`).
+pub(crate) enum Velocities<'a> {
+    /// Velocities [m/s] and angular velocities [rad/s], updated by the kick.
+    Kick { v: &'a mut [Vec3], w: &'a mut [Vec3] },
+    /// Velocities [m/s] and angular velocities [rad/s], read, and the next step's state.
+    Ahead { v: &'a [Vec3], w: &'a [Vec3], next: NextBlock<'a> },
+}
+
+impl Velocities<'_> {
+    /// Velocities [m/s].
+    pub fn v(&self) -> &[Vec3] {
+        match self {
+            Velocities::Kick { v, .. } => v,
+            Velocities::Ahead { v, .. } => v,
+        }
+    }
+
+    /// Angular velocities [rad/s].
+    pub fn w(&self) -> &[Vec3] {
+        match self {
+            Velocities::Kick { w, .. } => w,
+            Velocities::Ahead { w, .. } => w,
+        }
+    }
+}
+
+/// One block: slot of its first particle, its finished sums [N, N·m], and its velocities
+/// (updated by the kick unless the step runs ahead, see [`Velocities`]).
 pub(crate) struct Block<'a> {
     /// Slot of the block's first particle.
     pub first: usize,
@@ -80,12 +108,8 @@ pub(crate) struct Block<'a> {
     pub f: &'a [Vec3],
     /// Torque sums [N·m].
     pub t: &'a [Vec3],
-    /// Velocities [m/s].
-    pub v: &'a mut [Vec3],
-    /// Angular velocities [rad/s].
-    pub w: &'a mut [Vec3],
-    /// Where the next step's state goes when the step runs ahead.
-    pub next: Option<NextBlock<'a>>,
+    /// Velocities, and where the next step's state goes when the step runs ahead.
+    pub vel: Velocities<'a>,
 }
 
 /// What step 7 found: the guard's first problem after the second half kick and after the
@@ -160,10 +184,10 @@ const AVX512: u8 = 3;
 #[inline(always)]
 fn block<const PATH: u8>(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> Finished {
     let n = b.f.len();
-    assert!(b.t.len() == n && b.v.len() == n && b.w.len() == n);
+    assert!(b.t.len() == n && b.vel.v().len() == n && b.vel.w().len() == n);
     assert!(b.first + n <= p.x.len().min(p.x_ref.len()).min(p.radius.len()));
     assert!(b.first + n <= p.mass.len().min(p.inv_mass.len()).min(p.inv_inertia.len()));
-    if let Some(nb) = &b.next {
+    if let Velocities::Ahead { next: nb, .. } = &b.vel {
         assert!(nb.x.len() == n && nb.v.len() == n && nb.w.len() == n);
     }
     let mut out = Finished::default();
@@ -196,16 +220,16 @@ fn block<const PATH: u8>(b: &mut Block, p: &ParticleData, c: &FinishConsts) -> F
 fn one(b: &mut Block, p: &ParticleData, c: &FinishConsts, local: usize, out: &mut Finished) {
     let i = b.first + local;
     let (dv, dw) = integrate::half_kick(b.f[local], b.t[local], p.inv_mass[i], p.inv_inertia[i], 0.5 * c.dt, c.g);
-    let (v_now, w_now) = (b.v[local] + dv, b.w[local] + dw);
+    let (v_now, w_now) = (b.vel.v()[local] + dv, b.vel.w()[local] + dw);
     let pb = integrate::kick_problem(v_now, w_now, p.radius[i], c.dt);
     out.kick = integrate::first_found(out.kick, pb.map(|pb| (i as u32, pb)));
     if c.rest {
         out.kinetic_energy += integrate::kinetic_energy(p.mass[i], p.inv_inertia[i], v_now, w_now);
         out.max_speed = out.max_speed.max(v_now.length());
     }
-    match &mut b.next {
-        None => (b.v[local], b.w[local]) = (v_now, w_now),
-        Some(nb) => {
+    match &mut b.vel {
+        Velocities::Kick { v, w } => (v[local], w[local]) = (v_now, w_now),
+        Velocities::Ahead { next: nb, .. } => {
             // The next step's first half kick and drift (step 1).
             let (mut x_new, mut v_new, mut w_new) = (p.x[i], v_now, w_now);
             let state = (&mut x_new, &mut v_new, &mut w_new);
@@ -229,7 +253,7 @@ fn lanes(b: &mut Block, p: &ParticleData, c: &FinishConsts, local: usize, out: &
     let g = V3::splat(c.g.x, c.g.y, c.g.z);
     let dv = (load3(b.f, local).scale(inv_m) + g).scale(half);
     let dw = load3(b.t, local).scale(half).scale(inv_i);
-    let (v_now, w_now) = (load3(b.v, local) + dv, load3(b.w, local) + dw);
+    let (v_now, w_now) = (load3(b.vel.v(), local) + dv, load3(b.vel.w(), local) + dw);
     // integrate::kick_problem: speed²·Δt·Δt ≤ 0.25·r·r, and a finite ω.
     let speed2 = v_now.length_squared();
     let r = load(p.radius, i);
@@ -237,11 +261,14 @@ fn lanes(b: &mut Block, p: &ParticleData, c: &FinishConsts, local: usize, out: &
     if !all(kick_ok) {
         return false;
     }
-    let Some(nb) = &mut b.next else {
-        store3(b.v, local, v_now);
-        store3(b.w, local, w_now);
-        rest_measures(p, c, i, (speed2, w_now, inv_i), out);
-        return true;
+    let nb = match &mut b.vel {
+        Velocities::Kick { v, w } => {
+            store3(v, local, v_now);
+            store3(w, local, w_now);
+            rest_measures(p, c, i, (speed2, w_now, inv_i), out);
+            return true;
+        }
+        Velocities::Ahead { next, .. } => next,
     };
     // integrate::kick_drift_one and its guard: inside [lo, hi] and finite v, ω.
     let (v_new, w_new) = (v_now + dv, w_now + dw);
@@ -372,8 +399,12 @@ mod tests {
         let run = |kernel: Option<PairKernel>| {
             let (mut v, mut w) = (v.clone(), w.clone());
             let (mut nx, mut nv, mut nw) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
-            let next = ahead.then(|| NextBlock { x: &mut nx, v: &mut nv, w: &mut nw });
-            let mut b = Block { first: 0, f: &f, t: &t, v: &mut v, w: &mut w, next };
+            let vel = if ahead {
+                Velocities::Ahead { v: &v, w: &w, next: NextBlock { x: &mut nx, v: &mut nv, w: &mut nw } }
+            } else {
+                Velocities::Kick { v: &mut v, w: &mut w }
+            };
+            let mut b = Block { first: 0, f: &f, t: &t, vel };
             let out = match kernel {
                 Some(k) => finish_block(k, &mut b, &p, &c),
                 None => block::<SCALAR>(&mut b, &p, &c),

@@ -144,6 +144,57 @@ pub fn evaluate_pairs(
     prefetch: bool,
     reach: f64,
 ) {
+    let blocks = into_blocks(list, inp, f, t, kernel, record, reach);
+    let spills = crate::parallel::map_blocks(
+        blocks,
+        |b| b.pairs.len(),
+        |mut b| {
+            run_block(&mut b, inp, kernel, prefetch);
+            b.spills
+        },
+    );
+    list.spills = spills;
+}
+
+/// [`evaluate_pairs`] on the calling thread, the blocks in order, calling `then(k, f, t,
+/// earlier)` right after block k's pass with the block's sums `f` and `t` (its slots only)
+/// and the spills of blocks 0..k, which are then all that block k receives (pairs reach
+/// only later blocks). Returns what `then` returned, in block order. The same bits as
+/// [`evaluate_pairs`].
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_pairs_then<R>(
+    list: &mut PairList,
+    inp: &PairInputs,
+    f: &mut [Vec3],
+    t: &mut [Vec3],
+    kernel: PairKernel,
+    record: bool,
+    prefetch: bool,
+    reach: f64,
+    mut then: impl FnMut(usize, &mut [Vec3], &mut [Vec3], &[Spills]) -> R,
+) -> Vec<R> {
+    let blocks = into_blocks(list, inp, f, t, kernel, record, reach);
+    let (mut done, mut out) = (Vec::with_capacity(blocks.len()), Vec::with_capacity(blocks.len()));
+    for (k, mut b) in blocks.into_iter().enumerate() {
+        run_block(&mut b, inp, kernel, prefetch);
+        let Block { f, t, spills, .. } = b;
+        done.push(spills);
+        out.push(then(k, f, t, &done[..k]));
+    }
+    list.spills = done;
+    out
+}
+
+/// Check the inputs and cut the list and the sums into the blocks of the pass.
+fn into_blocks<'a>(
+    list: &'a mut PairList,
+    inp: &PairInputs,
+    f: &'a mut [Vec3],
+    t: &'a mut [Vec3],
+    kernel: PairKernel,
+    record: bool,
+    reach: f64,
+) -> Vec<Block<'a>> {
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
     let (n, n_blocks, size) = (list.particle_count(), list.block_count(), list.block);
     assert!(f.len() == n && t.len() == n && list.force.len() == list.pairs.len());
@@ -154,11 +205,14 @@ pub fn evaluate_pairs(
     assert!(list.hist.len() == list.pairs.len(), "one history per pair");
     let bounds = list.blocks();
     list.forces_unknown = !record;
-    let PairList { pairs, hist, konst, force, spills, .. } = list;
+    // Each block takes its spill lists (reused from the last pass) and gives them back.
+    let mut spills = std::mem::take(&mut list.spills);
+    spills.resize_with(n_blocks, Spills::default);
+    let PairList { pairs, hist, konst, force, .. } = list;
     let (mut pairs, mut hist, mut konst, mut force) = (&mut pairs[..], &mut hist[..], &konst[..], &mut force[..]);
     let (mut f, mut t) = (f, t);
     let mut blocks = Vec::with_capacity(n_blocks);
-    for ((lo, hi, len), spills) in bounds.into_iter().zip(spills.iter_mut()) {
+    for ((lo, hi, len), spills) in bounds.into_iter().zip(spills) {
         let (p_b, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
         let (hist_b, hist_rest) = std::mem::take(&mut hist).split_at_mut(len);
         let (konst_b, konst_rest) = konst.split_at(len);
@@ -182,25 +236,24 @@ pub fn evaluate_pairs(
             size,
         });
     }
-    crate::parallel::map_blocks(
-        blocks,
-        |b| b.pairs.len(),
-        |mut blk| {
-            match (kernel, prefetch) {
-                // SAFETY: `available()` was checked above.
-                #[cfg(target_arch = "x86_64")]
-                (PairKernel::Avx512, false) => unsafe { block_avx512::<false>(&mut blk, inp) },
-                #[cfg(target_arch = "x86_64")]
-                (PairKernel::Avx512, true) => unsafe { block_avx512::<true>(&mut blk, inp) },
-                #[cfg(target_arch = "x86_64")]
-                (PairKernel::Avx2, false) => unsafe { block_avx2::<false>(&mut blk, inp) },
-                #[cfg(target_arch = "x86_64")]
-                (PairKernel::Avx2, true) => unsafe { block_avx2::<true>(&mut blk, inp) },
-                (_, false) => block::<false, false, false>(&mut blk, inp),
-                (_, true) => block::<false, false, true>(&mut blk, inp),
-            }
-        },
-    );
+    blocks
+}
+
+/// One block's pass, compiled as `kernel`.
+fn run_block(b: &mut Block, inp: &PairInputs, kernel: PairKernel, prefetch: bool) {
+    match (kernel, prefetch) {
+        // SAFETY: `into_blocks` checked that the CPU has the kernel's features.
+        #[cfg(target_arch = "x86_64")]
+        (PairKernel::Avx512, false) => unsafe { block_avx512::<false>(b, inp) },
+        #[cfg(target_arch = "x86_64")]
+        (PairKernel::Avx512, true) => unsafe { block_avx512::<true>(b, inp) },
+        #[cfg(target_arch = "x86_64")]
+        (PairKernel::Avx2, false) => unsafe { block_avx2::<false>(b, inp) },
+        #[cfg(target_arch = "x86_64")]
+        (PairKernel::Avx2, true) => unsafe { block_avx2::<true>(b, inp) },
+        (_, false) => block::<false, false, false>(b, inp),
+        (_, true) => block::<false, false, true>(b, inp),
+    }
 }
 
 /// The law constants of a batch's eight pairs as lanes.
@@ -246,7 +299,8 @@ struct Block<'a> {
     reach: f64,
     f: &'a mut [Vec3],
     t: &'a mut [Vec3],
-    spills: &'a mut Spills,
+    /// What goes to later blocks (the list's, taken for the pass).
+    spills: Spills,
     /// Blocks in the list.
     n_blocks: usize,
     /// Particles per block.
