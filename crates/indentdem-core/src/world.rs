@@ -29,6 +29,9 @@
 //! contact's force for the probes (step 6), unless a condition on the particles may end
 //! the run after it; so after a normal end of a run the forces are the last step's, and
 //! after a failure in such a step they are marked unknown (`PairList::forces_unknown`).
+//! On one thread such a step does steps 6 and 7 block by block, each block's step 7
+//! right after its pair pass (`World::pairs_then_finish`): the same operations in the
+//! same order.
 //!
 //! Every reduction has a fixed order, so results are bitwise identical for any number
 //! of threads.
