@@ -67,7 +67,7 @@ def longest_first(cfg: StudyConfig, specs: list[RunSpec]) -> list[RunSpec]:
 #: 1.85–1.95 from 1 to 2 threads on the 29 000-particle bed). Against two single-thread
 #: runs going at once, which share the L3 cache and the memory bus
 #: (benches/layout_two_cores.sh), one 2-thread run did 1.00–1.37x their work (median 1.20,
-#: 8 rounds) in one sitting on an AMD EPYC VM and 0.68–1.15x (median about 0.9, 18
+#: 8 rounds) in one sitting on an AMD EPYC VM and 0.69–1.15x (median 0.87, 18
 #: rounds, the 29 000 bed and a paper run's state) in the next: no clear case for giving
 #: up two jobs. On the quick preset's 3 000 particles two jobs were clearly faster (the
 #: sweep 44–45 s against 55–60 s as one 2-thread job).
