@@ -43,12 +43,19 @@ fn contact_forces(w: &World) -> (Vec<Option<Vec3>>, Option<[[f64; 3]; 3]>) {
 
 #[test]
 fn run_gives_the_bits_of_single_steps_through_rebuilds_and_wall_contacts() {
+    // One thread runs steps 6 and 7 block by block, two in two passes.
+    for threads in [1, 2] {
+        run_and_single_steps_agree(threads);
+    }
+}
+
+fn run_and_single_steps_agree(threads: usize) {
     let (mut fused, mut single) = (column(300, 5), column(300, 5));
-    fused.set_threads(2).unwrap();
+    fused.set_threads(threads).unwrap();
     fused.run(400).unwrap();
     single_steps(&mut single, 400, &[]).unwrap();
     assert!(single.rebuild_count() > 3 && single.wall_contact_count() > 0, "the run exercises rebuilds and walls");
-    assert_eq!(fingerprint(&fused), fingerprint(&single));
+    assert_eq!(fingerprint(&fused), fingerprint(&single), "{threads} threads");
     // The run's steps but the last skip keeping the contact forces; the last keeps them.
     let forces = contact_forces(&fused);
     assert!(
@@ -68,7 +75,8 @@ fn run_until_stops_at_the_same_step_for_every_kind_of_condition() {
     let mut cases = Vec::new();
     for stops in [vec![at_rest], vec![touched], vec![touched, at_rest], vec![at_rest, touched]] {
         let (mut fused, mut single) = (column(300, 11), column(300, 11));
-        // In chunks, as the Python driver calls it, so some chunks end mid-stage.
+        fused.set_threads(1 + cases.len() % 2).unwrap(); // 1 and 2 threads by turns
+                                                         // In chunks, as the Python driver calls it, so some chunks end mid-stage.
         let mut taken = 0;
         let fused_out = loop {
             let out = fused.run_until(37, &stops).unwrap();
@@ -111,8 +119,9 @@ fn blow_up(leave_the_box: bool) -> World {
 
 #[test]
 fn a_blow_up_gives_the_same_error_and_state_as_single_steps() {
-    for leave_the_box in [false, true] {
+    for (leave_the_box, threads) in [(false, 1), (false, 2), (true, 1), (true, 2)] {
         let (mut fused, mut single) = (blow_up(leave_the_box), blow_up(leave_the_box));
+        fused.set_threads(threads).unwrap();
         let (a, b) = (fused.run(5000), single_steps(&mut single, 5000, &[]));
         let (Err(a @ Error::Instability { .. }), Err(b @ Error::Instability { .. })) = (a, b) else {
             panic!("both must blow up");
