@@ -15,11 +15,12 @@
 # An A/A run (the same binary twice) gives medians within about 1-3 % of 1.
 #
 # When the host slows one of the two processes for seconds at a time, that fails: on the
-# AMD EPYC VM in December 2026 an A/A run gave 1.024 (40 rounds) with per-round ratios of 0.70-1.79,
-# and the two orders of one A/B disagreed. What worked there: a trial build in which the
-# changed code reads a static flag, and step_checkpoint switches it every 10-20 steps in
-# one process and times each setting (both settings see the same core at the same time):
-# A/A 1.000 over 12 runs, each run's ratio within 0.95-1.01. Such flags are not committed.
+# AMD EPYC VM in December 2026 an A/A run gave 1.024 (40 rounds) with per-round ratios
+# of 0.70-1.79, and the two orders of one A/B disagreed. What worked there: a trial build
+# in which the changed code reads a static flag, and step_checkpoint switches it every
+# 10-20 steps in one process and times each setting (both settings see the same core at
+# the same time): A/A 1.000 over 12 runs, each run's ratio within 0.95-1.01. Such flags
+# are not committed.
 set -euo pipefail
 A=$1
 B=$2
