@@ -10,3 +10,15 @@ import json, sys
 d = json.loads(sys.stdin.read())
 print(*(str(d[k])[:12] if k == "state_digest" else d[k] for k in sys.argv[1:]))' "$@"
 }
+
+# `peers_bed PEERS`: set BED to the peers' 29 000-particle bed (stop with a hint when it is
+# missing) and have `indentdem bench` cache its relaxed state (untimed), so that no timed
+# run pays for it.
+peers_bed() {
+  BED="$1/work/bed_dense.lig.data.gz"
+  [ -f "$BED" ] || { echo "no bed at $BED (see $1/README.md)" >&2; exit 2; }
+  indentdem bench --bed "$BED" --steps 10 --threads 1 >/dev/null 2>&1
+}
+
+# `rate THREADS`: "particle_steps_per_s state_digest" of a bench of $STEPS steps on $BED.
+rate() { bench_fields "$BED" "$STEPS" "$1" particle_steps_per_s state_digest; }

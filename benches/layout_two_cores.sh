@@ -15,21 +15,17 @@ set -euo pipefail
 ROUNDS=${1:-6}
 STEPS=${2:-1000}
 HERE=$(cd "$(dirname "$0")/.." && pwd)
-PEERS=${3:-$HERE/../shared/peers}
-BED="$PEERS/work/bed_dense.lig.data.gz"
-[ -f "$BED" ] || { echo "no bed at $BED (see $PEERS/README.md)" >&2; exit 2; }
 source "$HERE/benches/bench_fields.sh"
-rate() { bench_fields "$BED" "$STEPS" "$1" particle_steps_per_s state_digest; }
+peers_bed "${3:-$HERE/../shared/peers}"
 pair() { # two single-thread runs at once, one per core: "rate_a rate_b digest_a digest_b"
   local a b
   a=$(mktemp) b=$(mktemp)
-  taskset -c 0 bash -c "source '$HERE/benches/bench_fields.sh'; bench_fields '$BED' $STEPS 1 particle_steps_per_s state_digest" >"$a" &
-  taskset -c 1 bash -c "source '$HERE/benches/bench_fields.sh'; bench_fields '$BED' $STEPS 1 particle_steps_per_s state_digest" >"$b" &
+  taskset -c 0 bash -c "source '$HERE/benches/bench_fields.sh'; BED='$BED' STEPS=$STEPS rate 1" >"$a" &
+  taskset -c 1 bash -c "source '$HERE/benches/bench_fields.sh'; BED='$BED' STEPS=$STEPS rate 1" >"$b" &
   wait
   read -r ra da <"$a"; read -r rb db <"$b"; rm -f "$a" "$b"
   echo "$ra $rb $da $db"
 }
-indentdem bench --bed "$BED" --steps 10 --threads 1 >/dev/null 2>&1 # the relaxed bed, cached (untimed)
 for k in $(seq 1 "$ROUNDS"); do
   if [ $((k % 2)) = 1 ]; then
     read -r ra rb da db < <(pair)

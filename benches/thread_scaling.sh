@@ -14,12 +14,8 @@ set -euo pipefail
 ROUNDS=${1:-6}
 STEPS=${2:-1000}
 HERE=$(cd "$(dirname "$0")/.." && pwd)
-PEERS=${3:-$HERE/../shared/peers}
-BED="$PEERS/work/bed_dense.lig.data.gz"
-[ -f "$BED" ] || { echo "no bed at $BED (see $PEERS/README.md)" >&2; exit 2; }
 source "$HERE/benches/bench_fields.sh"
-rate() { bench_fields "$BED" "$STEPS" "$1" particle_steps_per_s state_digest; }
-indentdem bench --bed "$BED" --steps 10 --threads 1 >/dev/null 2>&1 # the relaxed bed, cached (untimed)
+peers_bed "${3:-$HERE/../shared/peers}"
 for k in $(seq 1 "$ROUNDS"); do
   if [ $((k % 2)) = 1 ]; then
     read -r one d1 < <(rate 1)
