@@ -297,6 +297,7 @@ struct Block<'a> {
     record: bool,
     /// What a pair's gap bound must exceed for the pick to skip it (see [`evaluate_pairs`]).
     reach: f64,
+    /// The block's particles' sums [N, N·m], written at the block's end (see [`Sums`]).
     f: &'a mut [Vec3],
     t: &'a mut [Vec3],
     /// What goes to later blocks (the list's, taken for the pass).
@@ -333,8 +334,11 @@ const SEGMENT: usize = 256;
 /// every eighth at once, and each loop stays short.
 #[inline(always)]
 fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
-    b.f.fill(Vec3::ZERO);
-    b.t.fill(Vec3::ZERO);
+    // This thread's sums, taken and given back (no closure: it would not get the target
+    // features of `block_avx2` and `block_avx512`); no allocation once they are as long.
+    let mut sums = SUMS.take();
+    sums.clear();
+    sums.resize(b.f.len(), Sums::default());
     b.spills.clear(b.n_blocks, b.size);
     // Fewer than W left over, at most SEGMENT picked, and room for the AVX-512 pick's
     // store of eight.
@@ -351,7 +355,7 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
                 }
             }
             let idx: [usize; W] = from_fn(|l| picked[c + l] as usize);
-            batch::<HW, VEX>(b, inp, &idx, W);
+            batch::<HW, VEX>(b, inp, &mut sums, &idx, W);
         }
         picked.copy_within(full..n, 0);
         n -= full;
@@ -359,8 +363,45 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
     if n > 0 {
         // Padding lanes repeat a real pair; they are not written back.
         let idx: [usize; W] = from_fn(|l| picked[if l < n { l } else { 0 }] as usize);
-        batch::<HW, VEX>(b, inp, &idx, n);
+        batch::<HW, VEX>(b, inp, &mut sums, &idx, n);
     }
+    for ((s, f), t) in sums.iter().zip(&mut *b.f).zip(&mut *b.t) {
+        (*f, *t) = (Vec3::new(s.f[0], s.f[1], s.f[2]), Vec3::new(s.t[0], s.t[1], s.t[2]));
+    }
+    SUMS.set(sums);
+}
+
+/// A particle's sums over the contacts of its block, force [N] and torque [N·m], each
+/// padded to four numbers (32 bytes; the two in one cache line), so that adding a contact
+/// takes per vector one 256-bit load, add and store in the AVX2 and AVX-512 builds instead
+/// of a 128-bit and a scalar one. The block adds into these and copies them into its `f`
+/// and `t` at its end. The same additions in the same order, so the same bits; the fourth
+/// numbers stay zero. Measured in one process (the two write-backs alternating every 20
+/// steps, 16 runs of 1 000 steps, AVX2, 1 thread, the 29 000 bed): the step took 0.948x
+/// the time (0.920–0.970); on 2 threads 0.959–0.992x (4 runs); the portable build and a
+/// 319 000-particle bed (6 runs of 100 steps) unchanged (0.98–1.01x, median 0.999x).
+#[derive(Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct Sums {
+    f: [f64; 4],
+    t: [f64; 4],
+}
+
+impl Sums {
+    /// Add force `f` and torque `t`, lane by lane.
+    #[inline(always)]
+    fn add(&mut self, f: Vec3, t: Vec3) {
+        let (f, t) = ([f.x, f.y, f.z, 0.0], [t.x, t.y, t.z, 0.0]);
+        for c in 0..4 {
+            self.f[c] += f[c];
+            self.t[c] += t[c];
+        }
+    }
+}
+
+thread_local! {
+    /// The [`Sums`] of the block the thread is running (kept between blocks and steps).
+    static SUMS: std::cell::RefCell<Vec<Sums>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Append to `picked[n..]` the block's candidates among pairs `k0..k1` (pairs with a record,
@@ -829,9 +870,16 @@ fn prefetch_pair(b: &Block, inp: &PairInputs, k: usize) {
     let _ = (b, inp, k);
 }
 
-/// Gather the pairs `idx` into lanes, evaluate, and write back the first `n` lanes.
+/// Gather the pairs `idx` into lanes, evaluate, and write back the first `n` lanes: their
+/// histories, and their forces and torques into the block's `sums` or its spills.
 #[inline(always)]
-fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: &[usize; W], n: usize) {
+fn batch<const HW: bool, const VEX: bool>(
+    b: &mut Block,
+    inp: &PairInputs,
+    sums: &mut [Sums],
+    idx: &[usize; W],
+    n: usize,
+) {
     let pr: [&Pair; W] = from_fn(|l| &b.pairs[idx[l]]);
     let (i, j): ([usize; W], [usize; W]) = (from_fn(|l| pr[l].i as usize), from_fn(|l| pr[l].j as usize));
     // One parameter set for the whole batch (one material) is the common case: broadcast.
@@ -936,11 +984,9 @@ fn batch<const HW: bool, const VEX: bool>(b: &mut Block, inp: &PairInputs, idx: 
             b.force[k] = f;
         }
         let (i, j) = (pr.i as usize - b.first, pr.j as usize - b.first);
-        b.f[i] += f;
-        b.t[i] += t_i;
-        if j < b.f.len() {
-            b.f[j] += -f;
-            b.t[j] += t_j;
+        sums[i].add(f, t_i);
+        if let Some(s) = sums.get_mut(j) {
+            s.add(-f, t_j);
         } else {
             b.spills.push(Spill { slot: pr.j, f: -f, t: t_j });
         }
