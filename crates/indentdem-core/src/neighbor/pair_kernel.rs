@@ -379,8 +379,8 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
 /// numbers stay zero. Measured in one process (the two write-backs alternating every 20
 /// steps, AVX2, 1 thread, the 29 000 bed, 16 runs of 1 000 steps per sitting): the step
 /// took 0.948x the time (0.920–0.970) in one sitting, 0.980x and 0.985x (0.935–1.005) in
-/// two later ones; on 2 threads 0.959–0.992x (4 runs); the portable build and a 319 000-
-/// particle bed (6 runs of 100 steps) unchanged (0.98–1.01x, median 0.999x).
+/// two later ones; on 2 threads 0.959–0.992x (4 runs). Unchanged: the portable build
+/// (0.984x, 1.008x; two runs) and a 319 000-particle bed (median 0.999x, 6 runs of 100 steps).
 #[derive(Clone, Copy, Default)]
 #[repr(C, align(64))]
 struct Sums {
