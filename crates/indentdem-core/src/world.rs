@@ -989,6 +989,7 @@ impl World {
         (blocks.into_iter().map(|b| b.0).fold(Finished::default(), Finished::then), finish_ns)
     }
 
+    /// Step 7's constants; `rest`: also measure what [`StopCondition::AtRest`] reads.
     fn finish_consts(&self, rest: bool) -> FinishConsts {
         FinishConsts { dt: self.cfg.dt, g: self.cfg.gravity, lo: self.cfg.domain_lo, hi: self.cfg.domain_hi, rest }
     }

@@ -2,14 +2,14 @@
 //! history and constants in arrays beside it, and the fixed-order force reduction.
 //!
 //! Forces are summed without atomics and with the same bits for any thread count. The
-//! particles are cut into blocks of consecutive slots (a function of the particle count, not the
-//! thread count; [`block_size`]). A block's pairs (those whose first particle is in the block) are
-//! evaluated in pair order by one task, which adds each contact to both particles when
-//! both are in the block, and otherwise writes the second particle's share to the
-//! block's spill list for the second particle's block. Then every block adds, to its own particles, the spills sent to it
-//! by earlier blocks, in block order and pair order, and then its wall contacts. So each
-//! particle's sum has one fixed order: its own block's contacts in pair order, the other
-//! blocks' spills, the walls.
+//! particles are cut into blocks of consecutive slots (a function of the particle count,
+//! not the thread count; [`block_size`]). A block's pairs (those whose first particle is in
+//! the block) are evaluated in pair order by one task, which adds each contact to both
+//! particles when both are in the block, and otherwise writes the second particle's share
+//! to the block's spill list for the second particle's block. Then every block adds, to
+//! its own particles, the spills sent to it by earlier blocks, in block order and pair
+//! order, and then its wall contacts. So each particle's sum has one fixed order: its own
+//! block's contacts in pair order, the other blocks' spills, the walls.
 //!
 //! `force[k]` keeps the force of pair k on its first particle in the last step, for probes
 //! such as the stress bin. A step that is sure to be followed by another in the same run
