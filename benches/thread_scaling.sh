@@ -10,29 +10,38 @@
 # as scaling (session 15: 1.67x and 2.31x in two such pairs). Runs next to each other see
 # about the same drift, and the alternating order cancels a steady trend. Run nothing else
 # meanwhile: the 2-thread runs need both cores.
+#
+# Each round also prints how long a cache line takes between the two cores and back
+# (`core_round_trip`, just before the 2-thread run): on these VMs it switches within minutes
+# between about 100 ns and about 450 ns, and the 2-thread speed-up with it (session 23: about
+# 2.05x and 1.5x), so a 2-thread figure means little without it.
 set -euo pipefail
 ROUNDS=${1:-6}
 STEPS=${2:-1000}
 HERE=$(cd "$(dirname "$0")/.." && pwd)
 source "$HERE/benches/bench_fields.sh"
 peers_bed "${3:-$HERE/../shared/peers}"
+cargo build --release --quiet --manifest-path "$HERE/Cargo.toml" -p indentdem-core --example core_round_trip
+TRIP="$HERE/target/release/examples/core_round_trip"
 for k in $(seq 1 "$ROUNDS"); do
   if [ $((k % 2)) = 1 ]; then
     read -r one d1 < <(rate 1)
+    trip=$("$TRIP")
     read -r two d2 < <(rate 2)
   else
+    trip=$("$TRIP")
     read -r two d2 < <(rate 2)
     read -r one d1 < <(rate 1)
   fi
   [ "$d1" = "$d2" ] || { echo "round $k: the 1- and 2-thread runs differ ($d1, $d2)" >&2; exit 1; }
-  echo "$k $one $two"
+  echo "$k $one $two $trip"
 done | python3 -c '
 import statistics as st, sys
 rows = [line.split() for line in sys.stdin]
-print("round  1 thread [particle-steps/s]  2 threads  speed-up")
-for k, one, two in rows:
-    print(f"{k:>5}  {int(one):>26,}  {int(two):>9,}  {int(two) / int(one):.3f}")
-r = [int(two) / int(one) for _, one, two in rows]
+print("round  1 thread [particle-steps/s]  2 threads  speed-up  core round trip [ns]")
+for k, one, two, trip in rows:
+    print(f"{k:>5}  {int(one):>26,}  {int(two):>9,}  {int(two) / int(one):.3f}  {trip:>20}")
+r = [int(two) / int(one) for _, one, two, _ in rows]
 print(f"speed-up 1 -> 2 threads: median {st.median(r):.3f} (min {min(r):.3f}, max {max(r):.3f}) over {len(r)} rounds; "
       f"median rates {int(st.median(int(x[1]) for x in rows)):,} and {int(st.median(int(x[2]) for x in rows)):,} particle-steps/s")
 '
