@@ -22,7 +22,7 @@ HERE=$(cd "$(dirname "$0")/.." && pwd)
 source "$HERE/benches/bench_fields.sh"
 peers_bed "${3:-$HERE/../shared/peers}"
 cargo build --release --quiet --manifest-path "$HERE/Cargo.toml" -p indentdem-core --example core_round_trip
-TRIP="$HERE/target/release/examples/core_round_trip"
+TRIP="${CARGO_TARGET_DIR:-$HERE/target}/release/examples/core_round_trip"
 for k in $(seq 1 "$ROUNDS"); do
   if [ $((k % 2)) = 1 ]; then
     read -r one d1 < <(rate 1)
