@@ -1,38 +1,111 @@
-//! How the blocks of a pass are handed to the threads: each thread takes the next block
-//! not yet taken, the costliest first, until none is left.
+//! How the blocks of a pass are handed to the threads: the blocks are cut into one
+//! contiguous run per thread, of about equal work, and each thread does its own run, in
+//! block order, then helps with the others' from their ends.
 //!
 //! A pass over the blocks of the force reduction (see [`crate::neighbor::pairs`]) has few
-//! units: 15 blocks of about 0.3 ms each for 29 000 particles on one thread. Split by
+//! units: 15 blocks of about 0.2 ms each for 29 000 particles on one thread. Split by
 //! rayon's recursive halving, one of two threads ended each pair pass about 0.7 of a block
-//! earlier than the other and waited (busy 2.42 and 2.20 ms of a 2.47 ms pass), and a
-//! step ran 1.50–1.78× faster on 2 threads than on 1; taking blocks one by one, costliest
-//! first, it ran 1.72–2.06× faster in the same sitting. Which thread does a block never
-//! changes a result: each block's sums have a fixed order.
+//! earlier than the other and waited, and a step ran 1.50–1.78× faster on 2 threads than
+//! on 1. Taking blocks one by one, costliest first, balanced the threads (1.72–2.06× in
+//! the same sitting), but a block then went to whichever thread was free, a different one
+//! from pass to pass: each step, the thread doing a block's pair pass read the positions
+//! and velocities that another thread's step 7 had written, and step 7 read the sums that
+//! another thread's pair pass had written. On a host whose two cores hand each other a
+//! cache line in about 450 ns instead of 90 (`examples/core_round_trip.rs`; the AMD EPYC
+//! VM switches between the two within minutes) that cost a 2-thread step about 30 %.
+//! With the same run of blocks on the same thread in every pass, only the pairs and
+//! spills across the runs' boundary and the rare help at the runs' ends cross between
+//! the cores. Which thread does a block never changes a result: each block's sums have a
+//! fixed order.
 
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
-/// `work` on every item, the items taken one at a time by each of the pool's threads in
-/// decreasing `cost` (ties in item order); returns the results in item order. On one
-/// thread, simply in item order.
-pub fn map_blocks<T: Send, R: Send>(items: Vec<T>, cost: impl Fn(&T) -> usize, work: impl Fn(T) -> R + Sync) -> Vec<R> {
+/// `work` on every item; returns the results in item order. The items are cut into one
+/// contiguous run per thread of the pool, of about equal total `weight` ([`runs`]); each
+/// thread works through the run of its own index (`rayon::current_thread_index`) in item
+/// order, then takes items from the back of the other runs while any is left. So from one
+/// call to the next, with the same weights, a thread gets the same items, bar a few at the
+/// runs' ends. On one thread, simply in item order.
+pub fn map_blocks<T: Send, R: Send>(
+    items: Vec<T>,
+    weight: impl Fn(&T) -> usize,
+    work: impl Fn(T) -> R + Sync,
+) -> Vec<R> {
     let threads = rayon::current_num_threads().min(items.len());
     if threads <= 1 {
         return items.into_iter().map(work).collect();
     }
-    let mut order: Vec<usize> = (0..items.len()).collect();
-    order.sort_by_key(|&k| std::cmp::Reverse(cost(&items[k]))); // stable: ties in item order
+    let left: Vec<AtomicU64> = runs(&items.iter().map(&weight).collect::<Vec<_>>(), threads)
+        .into_iter()
+        .map(|(lo, hi)| AtomicU64::new(pack(lo, hi)))
+        .collect();
     let todo: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
     let done: Vec<Mutex<Option<R>>> = todo.iter().map(|_| Mutex::new(None)).collect();
-    let next = AtomicUsize::new(0);
+    let run_item = |k: usize| {
+        let item = todo[k].lock().expect("no panic while held").take().expect("taken once");
+        *done[k].lock().expect("no panic while held") = Some(work(item));
+    };
     (0..threads).into_par_iter().with_max_len(1).for_each(|_| {
-        while let Some(&k) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
-            let item = todo[k].lock().expect("no panic while held").take().expect("taken once");
-            *done[k].lock().expect("no panic while held") = Some(work(item));
+        let home = rayon::current_thread_index().unwrap_or(0) % threads;
+        while let Some(k) = take(&left[home], End::First) {
+            run_item(k);
+        }
+        for run in (1..threads).map(|d| &left[(home + d) % threads]) {
+            while let Some(k) = take(run, End::Last) {
+                run_item(k);
+            }
         }
     });
     done.into_iter().map(|r| r.into_inner().expect("no panic while held").expect("every item done")).collect()
+}
+
+/// `threads` contiguous runs `lo..hi` of the items, together all of them in order, each
+/// ending where the running total of `weights` comes nearest to its share of the whole
+/// (the first such place on a tie). A run may be empty.
+fn runs(weights: &[usize], threads: usize) -> Vec<(usize, usize)> {
+    let prefix: Vec<usize> = std::iter::once(0)
+        .chain(weights.iter().scan(0, |sum, w| {
+            *sum += w;
+            Some(*sum)
+        }))
+        .collect();
+    let (n, total) = (weights.len(), prefix[weights.len()]);
+    let nearest = |t: usize| (0..=n).min_by_key(|&i| (prefix[i] * threads).abs_diff(total * t)).expect("0..=n");
+    let bounds: Vec<usize> = std::iter::once(0).chain((1..threads).map(nearest)).chain(std::iter::once(n)).collect();
+    bounds.windows(2).map(|w| (w[0], w[1])).collect()
+}
+
+/// The items `lo..hi` left of a run, in one word (both below 2^32).
+fn pack(lo: usize, hi: usize) -> u64 {
+    (lo as u64) | ((hi as u64) << 32)
+}
+
+/// Which end of a run [`take`] takes from.
+#[derive(Clone, Copy)]
+enum End {
+    First,
+    Last,
+}
+
+/// Take the first or the last item left of a run (packed as [`pack`]), if any is left.
+fn take(run: &AtomicU64, end: End) -> Option<usize> {
+    let mut cur = run.load(Ordering::Acquire);
+    loop {
+        let (lo, hi) = ((cur & 0xffff_ffff) as usize, (cur >> 32) as usize);
+        if lo >= hi {
+            return None;
+        }
+        let (next, k) = match end {
+            End::First => (pack(lo + 1, hi), lo),
+            End::Last => (pack(lo, hi - 1), hi - 1),
+        };
+        match run.compare_exchange_weak(cur, next, Ordering::AcqRel, Ordering::Acquire) {
+            Ok(_) => return Some(k),
+            Err(now) => cur = now,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -69,5 +142,43 @@ mod tests {
         let seen = Mutex::new(Vec::new());
         pool.install(|| map_blocks((0..10usize).collect(), |&i| i, |i| seen.lock().unwrap().push(i)));
         assert_eq!(seen.into_inner().unwrap(), (0..10).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn the_runs_split_the_weight_nearest_to_equal_shares() {
+        assert_eq!(runs(&[1; 15], 2), [(0, 7), (7, 15)]); // a tie: the first place
+        let bed = [vec![2048; 14], vec![328]].concat(); // the 29 000 bed's blocks
+        assert_eq!(runs(&bed, 2), [(0, 7), (7, 15)]);
+        assert_eq!(runs(&[5, 1, 1, 1, 1, 1, 5], 3), [(0, 1), (1, 6), (6, 7)]);
+        assert_eq!(runs(&[9, 1, 1], 2), [(0, 1), (1, 3)]);
+        assert_eq!(runs(&[0, 0, 0], 2), [(0, 0), (0, 3)]);
+        assert_eq!(runs(&[4], 1), [(0, 1)]);
+    }
+
+    #[test]
+    fn each_thread_does_its_own_run_in_order_then_the_others_from_their_ends() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let own = runs(&[1; 15], 2);
+        for _ in 0..20 {
+            let by_thread = Mutex::new(vec![Vec::new(); 2]);
+            pool.install(|| {
+                map_blocks(
+                    (0..15usize).collect(),
+                    |_| 1,
+                    |i| {
+                        std::thread::sleep(std::time::Duration::from_micros(200));
+                        by_thread.lock().unwrap()[rayon::current_thread_index().unwrap()].push(i)
+                    },
+                )
+            });
+            for (home, seq) in by_thread.into_inner().unwrap().into_iter().enumerate() {
+                let (lo, hi) = own[home];
+                let mine = seq.iter().take_while(|&&i| (lo..hi).contains(&i)).count();
+                assert!(seq[..mine].iter().copied().eq(lo..lo + mine), "thread {home}: {seq:?}");
+                let helped = &seq[mine..];
+                assert!(helped.iter().all(|i| !(lo..hi).contains(i)), "thread {home}: {seq:?}");
+                assert!(helped.windows(2).all(|w| w[0] > w[1]), "thread {home}: {seq:?}");
+            }
+        }
     }
 }
