@@ -16,7 +16,7 @@
 //! - [`particles`]: the structure-of-arrays particle store;
 //! - [`walls`]: analytic walls (plane, inner cylinder, sphere) and their loads;
 //! - [`neighbor`]: cell grid and the half pair list with per-contact history (its
-//!   blocks go to the threads one by one, `parallel`);
+//!   blocks go to the threads in the same runs every pass, `parallel`);
 //! - [`world`]: the state of one simulation and its time step (its last pass over the
 //!   particles, eight at a time, is in `finish`);
 //! - [`stop`]: stop conditions tested every step, and the piston servo's update;

@@ -12,7 +12,7 @@
 //! and velocities that another thread's step 7 had written, and step 7 read the sums that
 //! another thread's pair pass had written. On a host whose two cores hand each other a
 //! cache line in about 450 ns instead of 90 (`examples/core_round_trip.rs`; the AMD EPYC
-//! VM switches between the two within minutes) that cost a 2-thread step about 30 %.
+//! VM switches between the two within minutes) a 2-thread step took 1.3–1.4× as long.
 //! With the same run of blocks on the same thread in every pass, only the pairs and
 //! spills across the runs' boundary and the rare help at the runs' ends cross between
 //! the cores. Which thread does a block never changes a result: each block's sums have a
@@ -79,6 +79,7 @@ fn runs(weights: &[usize], threads: usize) -> Vec<(usize, usize)> {
 
 /// The items `lo..hi` left of a run, in one word (both below 2^32).
 fn pack(lo: usize, hi: usize) -> u64 {
+    debug_assert!(lo <= hi && hi >> 32 == 0, "a run of fewer than 2^32 items");
     (lo as u64) | ((hi as u64) << 32)
 }
 
