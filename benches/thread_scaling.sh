@@ -14,7 +14,8 @@
 # Each round also prints how long a cache line takes between the two cores and back
 # (`core_round_trip`, just before the 2-thread run): on these VMs it switches within minutes
 # between about 100 ns and about 450 ns, and the 2-thread speed-up with it (session 23: about
-# 2.05x and 1.5x), so a 2-thread figure means little without it.
+# 2.05x and 1.5x; since each thread keeps its blocks from pass to pass, `parallel.rs`, medians
+# of 2.12x and 1.75x), so a 2-thread figure means little without it.
 set -euo pipefail
 ROUNDS=${1:-6}
 STEPS=${2:-1000}
