@@ -336,9 +336,13 @@ const SEGMENT: usize = 256;
 fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
     // This thread's sums, taken and given back (no closure: it would not get the target
     // features of `block_avx2` and `block_avx512`); no allocation once they are as long.
-    let mut sums = SUMS.take();
-    sums.clear();
-    sums.resize(b.f.len(), Sums::default());
+    // They are all zero between blocks (each block zeroes its own as it copies them out
+    // below), so no pass clears them here.
+    let mut store = SUMS.take();
+    if store.len() < b.f.len() {
+        store.resize(b.f.len(), Sums::default());
+    }
+    let sums = &mut store[..b.f.len()];
     b.spills.clear(b.n_blocks, b.size);
     // Fewer than W left over, at most SEGMENT picked, and room for the AVX-512 pick's
     // store of eight.
@@ -355,7 +359,7 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
                 }
             }
             let idx: [usize; W] = from_fn(|l| picked[c + l] as usize);
-            batch::<HW, VEX>(b, inp, &mut sums, &idx, W);
+            batch::<HW, VEX>(b, inp, sums, &idx, W);
         }
         picked.copy_within(full..n, 0);
         n -= full;
@@ -363,12 +367,13 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
     if n > 0 {
         // Padding lanes repeat a real pair; they are not written back.
         let idx: [usize; W] = from_fn(|l| picked[if l < n { l } else { 0 }] as usize);
-        batch::<HW, VEX>(b, inp, &mut sums, &idx, n);
+        batch::<HW, VEX>(b, inp, sums, &idx, n);
     }
-    for ((s, f), t) in sums.iter().zip(&mut *b.f).zip(&mut *b.t) {
+    for ((s, f), t) in sums.iter_mut().zip(&mut *b.f).zip(&mut *b.t) {
         (*f, *t) = (Vec3::new(s.f[0], s.f[1], s.f[2]), Vec3::new(s.t[0], s.t[1], s.t[2]));
+        *s = Sums::default();
     }
-    SUMS.set(sums);
+    SUMS.set(store);
 }
 
 /// A particle's sums over the contacts of its block, force [N] and torque [N·m], each
@@ -381,6 +386,10 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
 /// took 0.948x the time (0.920–0.970) in one sitting, 0.980x and 0.985x (0.935–1.005) in
 /// two later ones; on 2 threads 0.959–0.992x (4 runs). Unchanged: the portable build
 /// (0.984x, 1.008x; two runs) and a 319 000-particle bed (median 0.999x, 6 runs of 100 steps).
+/// Zeroing each block's sums as it copies them out, instead of clearing them all before
+/// the block (a 128 KiB memset, 1.4 % of a 1-thread step's samples): 0.9945x the step
+/// time (median, 16 runs; AVX2, 1 thread, the 29 000 bed, alternated as above), 0.986–
+/// 0.997x on the 319 000 bed (4 runs), 0.989–1.003x portably (6 runs).
 #[derive(Clone, Copy, Default)]
 #[repr(C, align(64))]
 struct Sums {
@@ -401,7 +410,8 @@ impl Sums {
 }
 
 thread_local! {
-    /// The [`Sums`] of the block the thread is running (kept between blocks and steps).
+    /// The [`Sums`] of the block the thread is running (kept between blocks and steps, all
+    /// zero between blocks).
     static SUMS: std::cell::RefCell<Vec<Sums>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
