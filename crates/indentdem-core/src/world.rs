@@ -926,10 +926,10 @@ impl World {
         let jobs: Vec<_> = p.f.chunks_mut(block).zip(p.torque.chunks_mut(block)).zip(vel).enumerate().collect();
         // The blocks' runs are the pair pass's (the same weights), so that a thread
         // finishes the blocks whose sums it has just made (`parallel`).
-        let pairs_of: Vec<usize> = pl.blocks().into_iter().map(|(_, _, pairs)| pairs).collect();
+        let list_blocks = pl.blocks();
         let blocks = crate::parallel::map_blocks(
             jobs,
-            |(k, _)| pairs_of[*k],
+            |(k, _)| list_blocks[*k].2,
             |(k, ((f, t), vel))| finish_block(k, block, f, t, vel, &pl.spills[..k], walls, wi, &data, &c, kernel),
         );
         // In block order, so the energy has the bits of Particles::kinetic_energy.
