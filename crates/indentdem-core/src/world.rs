@@ -517,8 +517,10 @@ impl World {
         let mut lap = Lap::start();
         let (dt, g) = (self.cfg.dt, self.cfg.gravity);
         // 1. first half kick + drift, with the guard, unless the last step did it ahead.
-        let max_d2 = match self.ahead.drifted.take() {
-            Some(max_d2) => max_d2,
+        // The largest squared displacement since the last build, of all particles and of each
+        // block's (one value for all when the drift was not done ahead).
+        let (max_d2, d2_blocks) = match self.ahead.drifted.take() {
+            Some(max_d2) => (max_d2, std::mem::take(&mut self.ahead.drifted_blocks)),
             None => {
                 let (max_d2, bad) = integrate::kick_drift(
                     &mut self.particles,
@@ -529,7 +531,7 @@ impl World {
                     self.cfg.domain_hi,
                 );
                 self.check(bad)?;
-                max_d2
+                (max_d2, vec![max_d2])
             }
         };
         // 2. walls advance.
@@ -543,10 +545,10 @@ impl World {
         }
         self.counters.integrate_ns += lap.lap();
         // 3. neighbour list (after a build, no particle has moved since).
-        let mut max_d2 = max_d2;
+        let mut d2_blocks = d2_blocks;
         if self.needs_rebuild || wall_moved || max_d2 > half_skin * half_skin {
             self.rebuild_carrying();
-            max_d2 = 0.0;
+            d2_blocks = vec![0.0];
             self.counters.neighbor_ns += lap.lap();
         }
         // 4. particle–wall contacts.
@@ -564,13 +566,13 @@ impl World {
         // 7. finish and second half kick, with the guard; ahead when the next step is sure.
         // On one thread, when ahead, 7 follows 6 block by block (`pairs_then_finish`).
         let record = !ahead || rest;
-        let done = if ahead && self.threads() == 1 {
-            let (done, finish_ns) = self.pairs_then_finish(record, max_d2, rest);
+        let (done, done_blocks) = if ahead && self.threads() == 1 {
+            let (done, done_blocks, finish_ns) = self.pairs_then_finish(record, &d2_blocks, rest);
             self.counters.pairs_ns += lap.lap().saturating_sub(finish_ns);
             self.counters.gather_ns += finish_ns;
-            done
+            (done, done_blocks)
         } else {
-            self.compute_pairs(record, max_d2);
+            self.compute_pairs(record, &d2_blocks);
             self.counters.pairs_ns += lap.lap();
             self.finish(ahead, rest)
         };
@@ -599,6 +601,7 @@ impl World {
         // The next step's guard after its drift (the state is what that step leaves then).
         self.check(done.drift)?;
         self.ahead.drifted = Some(done.max_d2);
+        self.ahead.drifted_blocks = done_blocks;
         Ok(None)
     }
 
@@ -782,6 +785,7 @@ impl World {
         });
         drop(near);
         self.pairs.set_constants(&p.radius, &p.mass, &p.inv_inertia, mats.all_params());
+        self.pairs.index_targets();
 
         // Wall candidates: particles within the skin of the wall, plus carried contacts.
         for (w, carried) in self.walls.iter_mut().zip(carried_walls.into_iter().chain(std::iter::repeat_with(Vec::new)))
@@ -844,16 +848,16 @@ impl World {
 
     // ----- forces -----------------------------------------------------------------------
 
-    /// Step 6; `record`: keep each contact's force in the list (for the probes). `max_d2`:
-    /// the largest squared displacement of a particle since the list was built [m²].
-    fn compute_pairs(&mut self, record: bool, max_d2: f64) {
+    /// Step 6; `record`: keep each contact's force in the list (for the probes). `d2_blocks`:
+    /// the largest squared displacement of a particle since the list was built [m²], per
+    /// block or one for all (see [`PairList::block_reach`]).
+    fn compute_pairs(&mut self, record: bool, d2_blocks: &[f64]) {
         let p = &mut self.particles;
         let inputs =
             PairInputs { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, laws: &self.laws, dt: self.cfg.dt };
         let prefetch = p.len() >= pair_kernel::PREFETCH_FROM;
-        let reach = crate::neighbor::pairs::reach(max_d2);
         let (pairs, kernel) = (&mut self.pairs, self.kernel);
-        pair_kernel::evaluate_pairs(pairs, &inputs, &mut p.f, &mut p.torque, kernel, record, prefetch, reach);
+        pair_kernel::evaluate_pairs(pairs, &inputs, &mut p.f, &mut p.torque, kernel, record, prefetch, d2_blocks);
     }
 
     fn compute_walls(&mut self) {
@@ -894,7 +898,8 @@ impl World {
     /// the second half kick with the guard. `ahead`: leave the live
     /// state as it is and write the next step's first half kick and drift into
     /// `self.ahead` instead. `rest`: also measure what [`StopCondition::AtRest`] reads.
-    fn finish(&mut self, ahead: bool, rest: bool) -> Finished {
+    /// Also returns each block's [`Finished::max_d2`].
+    fn finish(&mut self, ahead: bool, rest: bool) -> (Finished, Vec<f64>) {
         let n = self.particles.len();
         if ahead {
             self.ahead.resize(n);
@@ -933,21 +938,22 @@ impl World {
             |(k, ((f, t), vel))| finish_block(k, block, f, t, vel, &pl.spills[..k], walls, wi, &data, &c, kernel),
         );
         // In block order, so the energy has the bits of Particles::kinetic_energy.
-        blocks.into_iter().fold(Finished::default(), Finished::then)
+        let d2 = blocks.iter().map(|b| b.max_d2).collect();
+        (blocks.into_iter().fold(Finished::default(), Finished::then), d2)
     }
 
     /// Steps 6 and 7 of a step that runs ahead, on one thread: each block's pair pass and
     /// right after it the block's step 7, in block order (by then every earlier block has
     /// sent its spills, and only earlier blocks send any), while its sums and its
     /// particles' state are still in the cache; the same operations in the same order as
-    /// [`World::compute_pairs`] then [`World::finish`], so the same bits. Also returns the
-    /// time of the blocks' step 7 [ns].
+    /// [`World::compute_pairs`] then [`World::finish`], so the same bits. Also returns each
+    /// block's [`Finished::max_d2`] and the time of the blocks' step 7 [ns].
     ///
     /// Measured in one process alternating this with the two passes every 10–20 steps
     /// (AVX2, AMD EPYC): the step 0.940x as long on a 319 000-particle bed (10 runs,
     /// 0.916–0.997), where the separate pass 7 found the blocks' data out of the caches,
     /// and the same on the 29 000 bed (1.001, 16 runs, 0.972–1.024).
-    fn pairs_then_finish(&mut self, record: bool, max_d2: f64, rest: bool) -> (Finished, u64) {
+    fn pairs_then_finish(&mut self, record: bool, d2_blocks: &[f64], rest: bool) -> (Finished, Vec<f64>, u64) {
         let n = self.particles.len();
         self.ahead.resize(n);
         let c = self.finish_consts(rest);
@@ -964,7 +970,6 @@ impl World {
             radius: &p.radius,
         };
         let prefetch = n >= pair_kernel::PREFETCH_FROM;
-        let reach = crate::neighbor::pairs::reach(max_d2);
         let block = self.pairs.block;
         let a = &mut self.ahead;
         let mut next = a.x.chunks_mut(block).zip(a.v.chunks_mut(block)).zip(a.omega.chunks_mut(block));
@@ -977,7 +982,7 @@ impl World {
             kernel,
             record,
             prefetch,
-            reach,
+            d2_blocks,
             |k, f, t, earlier| {
                 let mut lap = Lap::start();
                 let ((x, nv), nw) = next.next().expect("one next-state block per block");
@@ -989,7 +994,8 @@ impl World {
             },
         );
         let finish_ns = blocks.iter().map(|b| b.1).sum();
-        (blocks.into_iter().map(|b| b.0).fold(Finished::default(), Finished::then), finish_ns)
+        let d2 = blocks.iter().map(|b| b.0.max_d2).collect();
+        (blocks.into_iter().map(|b| b.0).fold(Finished::default(), Finished::then), d2, finish_ns)
     }
 
     /// Step 7's constants; `rest`: also measure what [`StopCondition::AtRest`] reads.
@@ -1068,6 +1074,8 @@ pub(crate) struct Ahead {
     /// `Some(largest squared displacement since the last build [m²])` while the live state
     /// is already the next step's after its first half kick and drift.
     drifted: Option<f64>,
+    /// The same per block of the pair list, while `drifted` is `Some`.
+    drifted_blocks: Vec<f64>,
 }
 
 impl Ahead {

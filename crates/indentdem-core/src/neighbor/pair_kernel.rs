@@ -129,10 +129,11 @@ pub const PREFETCH_AHEAD: usize = 8;
 /// the candidate [`PREFETCH_AHEAD`] places ahead (worth it from [`PREFETCH_FROM`] particles
 /// on); this changes no bit.
 ///
-/// `reach`: [`super::pairs::reach`] of the largest squared displacement of any particle
-/// since the list was built (+∞ when unknown). The pick skips, without reading their
-/// particles, the pairs without a record whose [`Pair::gap_bound`] exceeds it: they cannot
-/// touch, so the exact test would not take them either, and no bit changes.
+/// `d2`: the largest squared displacement of a particle since the list was built [m²], per
+/// block of the list, or one value for all (+∞ when unknown). The pick skips, without
+/// reading their particles, the pairs without a record whose [`Pair::gap_bound`] exceeds
+/// their block's reach ([`PairList::block_reach`]): they cannot touch, so the exact test
+/// would not take them either, and no bit changes.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_pairs(
     list: &mut PairList,
@@ -142,9 +143,9 @@ pub fn evaluate_pairs(
     kernel: PairKernel,
     record: bool,
     prefetch: bool,
-    reach: f64,
+    d2: &[f64],
 ) {
-    let blocks = into_blocks(list, inp, f, t, kernel, record, reach);
+    let blocks = into_blocks(list, inp, f, t, kernel, record, d2);
     let spills = crate::parallel::map_blocks(
         blocks,
         |b| b.pairs.len(),
@@ -170,10 +171,10 @@ pub fn evaluate_pairs_then<R>(
     kernel: PairKernel,
     record: bool,
     prefetch: bool,
-    reach: f64,
+    d2: &[f64],
     mut then: impl FnMut(usize, &mut [Vec3], &mut [Vec3], &[Spills]) -> R,
 ) -> Vec<R> {
-    let blocks = into_blocks(list, inp, f, t, kernel, record, reach);
+    let blocks = into_blocks(list, inp, f, t, kernel, record, d2);
     let (mut done, mut out) = (Vec::with_capacity(blocks.len()), Vec::with_capacity(blocks.len()));
     for (k, mut b) in blocks.into_iter().enumerate() {
         run_block(&mut b, inp, kernel, prefetch);
@@ -193,7 +194,7 @@ fn into_blocks<'a>(
     t: &'a mut [Vec3],
     kernel: PairKernel,
     record: bool,
-    reach: f64,
+    d2: &[f64],
 ) -> Vec<Block<'a>> {
     assert!(kernel.available(), "pair kernel {} is not supported by this CPU", kernel.name());
     let (n, n_blocks, size) = (list.particle_count(), list.block_count(), list.block);
@@ -204,6 +205,8 @@ fn into_blocks<'a>(
     assert!(list.konst.len() == list.pairs.len(), "the list's constants are set (PairList::set_constants)");
     assert!(list.hist.len() == list.pairs.len(), "one history per pair");
     let bounds = list.blocks();
+    assert!(d2.len() == 1 || d2.len() == n_blocks, "one displacement, or one per block");
+    let reach = list.block_reach(d2);
     list.forces_unknown = !record;
     // Each block takes its spill lists (reused from the last pass) and gives them back.
     let mut spills = std::mem::take(&mut list.spills);
@@ -212,7 +215,7 @@ fn into_blocks<'a>(
     let (mut pairs, mut hist, mut konst, mut force) = (&mut pairs[..], &mut hist[..], &konst[..], &mut force[..]);
     let (mut f, mut t) = (f, t);
     let mut blocks = Vec::with_capacity(n_blocks);
-    for ((lo, hi, len), spills) in bounds.into_iter().zip(spills) {
+    for (k, ((lo, hi, len), spills)) in bounds.into_iter().zip(spills).enumerate() {
         let (p_b, p_rest) = std::mem::take(&mut pairs).split_at_mut(len);
         let (hist_b, hist_rest) = std::mem::take(&mut hist).split_at_mut(len);
         let (konst_b, konst_rest) = konst.split_at(len);
@@ -228,7 +231,7 @@ fn into_blocks<'a>(
             konst: konst_b,
             force: force_b,
             record,
-            reach,
+            reach: reach[k],
             f: f_b,
             t: t_b,
             spills,
@@ -1038,13 +1041,13 @@ mod tests {
         kernel: PairKernel,
         record: bool,
         prefetch: bool,
-        reach: f64,
+        d2: &[f64],
     ) -> (PairList, Vec<Vec3>, Vec<Vec3>) {
         let n = inp.x.len();
         let mut list = list0.clone();
         let (mut f, mut t) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
         for _ in 0..2 {
-            evaluate_pairs(&mut list, inp, &mut f, &mut t, kernel, record, prefetch, reach);
+            evaluate_pairs(&mut list, inp, &mut f, &mut t, kernel, record, prefetch, d2);
         }
         (list, f, t)
     }
@@ -1120,7 +1123,8 @@ mod tests {
         let inp = columns.inputs(&laws);
         assert!(list0.block_count() > 1 && list0.pairs.len() > 1500, "{} pairs", list0.pairs.len());
         for kernel in PairKernel::ALL.into_iter().filter(|k| k.available()) {
-            let run = |prefetch: bool, record: bool| two_passes(&list0, &inp, kernel, record, prefetch, f64::INFINITY);
+            let run =
+                |prefetch: bool, record: bool| two_passes(&list0, &inp, kernel, record, prefetch, &[f64::INFINITY]);
             let (a, b, unrecorded) = (run(false, true), run(true, true), run(false, false));
             let active = a.0.active_count();
             assert!(active > 500 && a.1.iter().any(|f| *f != Vec3::ZERO), "{active} contacts");
@@ -1170,8 +1174,54 @@ mod tests {
         assert!(new_contacts > 5, "{new_contacts} pairs apart at the build touch now");
         assert!(list0.pairs.iter().all(|p| !(p.gap_bound as f64 > reach && touching(p))), "the bound holds");
         for kernel in PairKernel::ALL.into_iter().filter(|k| k.available()) {
-            let run = |reach: f64| two_passes(&list0, &inp, kernel, true, false, reach);
-            let (all, skipping) = (run(f64::INFINITY), run(reach));
+            let run = |d2: &[f64]| two_passes(&list0, &inp, kernel, true, false, d2);
+            let (all, skipping) = (run(&[f64::INFINITY]), run(&[max_d2]));
+            assert!(all.0.active_count() > 500, "{} contacts", all.0.active_count());
+            assert_same_pass(&all, &skipping, kernel);
+        }
+    }
+
+    /// The same with a reach per block ([`PairList::block_reach`]): the particles of the
+    /// last block moved by up to 7 µm, the others by up to 0.7 µm, so the first block's
+    /// pairs that reach only the first two blocks skip pairs that one reach for all would
+    /// test; still the same histories, forces, sums and spills as testing every pair.
+    #[test]
+    fn skipping_pairs_beyond_their_blocks_reach_changes_no_bit() {
+        let (mut columns, mut list0, law) = bed();
+        let laws = [law];
+        let built = columns.x.clone();
+        for pr in &mut list0.pairs {
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            pr.gap_bound =
+                crate::neighbor::pairs::gap_bound(built[i].distance(built[j]), columns.radius[i], columns.radius[j]);
+        }
+        list0.index_targets();
+        let (n_blocks, shift) = (list0.block_count(), list0.block.trailing_zeros());
+        assert!(n_blocks == 3, "{n_blocks} blocks");
+        let mut rng = seeded_rng(4);
+        let mut u = |s: f64| (2.0 * uniform(&mut rng) - 1.0) * s;
+        let mut d2 = vec![0.0f64; n_blocks];
+        for (s, x) in columns.x.iter_mut().enumerate() {
+            let b = s >> shift;
+            let size = if b == n_blocks - 1 { 4e-6 } else { 4e-7 };
+            let d = Vec3::new(u(size), u(size), u(size));
+            *x += d;
+            d2[b] = d2[b].max(d.length_squared());
+        }
+        let reach = list0.block_reach(&d2);
+        let one = crate::neighbor::pairs::reach(d2.iter().copied().fold(0.0, f64::max));
+        let block_of = |p: &Pair| p.i as usize >> shift;
+        let (inp, x) = (columns.inputs(&laws), &columns.x);
+        let sum = |p: &Pair| columns.radius[p.i as usize] + columns.radius[p.j as usize];
+        let touching = |p: &Pair| x[p.i as usize].distance(x[p.j as usize]) <= sum(p);
+        let skipped = |p: &Pair| p.gap_bound as f64 > reach[block_of(p)];
+        let only_by_block = list0.pairs.iter().filter(|p| !p.active && skipped(p) && p.gap_bound as f64 <= one).count();
+        assert!(reach[0] < 0.5 * one, "block 0 reaches {} m, all {one} m", reach[0]);
+        assert!(only_by_block > 20, "{only_by_block} pairs skipped only by their block's reach");
+        assert!(list0.pairs.iter().all(|p| !(skipped(p) && touching(p))), "the bound holds");
+        for kernel in PairKernel::ALL.into_iter().filter(|k| k.available()) {
+            let run = |d2: &[f64]| two_passes(&list0, &inp, kernel, true, false, d2);
+            let (all, skipping) = (run(&[f64::INFINITY]), run(&d2));
             assert!(all.0.active_count() > 500, "{} contacts", all.0.active_count());
             assert_same_pass(&all, &skipping, kernel);
         }
@@ -1198,6 +1248,29 @@ mod tests {
         assert_eq!(reach(f64::INFINITY), f64::INFINITY);
     }
 
+    /// A block's reach takes its own displacement and the largest of its own and its target
+    /// blocks'; one reach for all when there is one displacement or no index; NaN reaches all.
+    #[test]
+    fn block_reach_by_targets() {
+        use crate::neighbor::pairs::{reach, reach_between};
+        let (_, mut list, _) = bed();
+        assert_eq!(list.block_count(), 3);
+        let d2 = [1e-12, 4e-12, 9e-12];
+        assert_eq!(list.block_reach(&d2), vec![reach(9e-12); 3], "not indexed yet");
+        list.index_targets();
+        let t = list.targets.clone();
+        assert!(t.iter().enumerate().all(|(b, t)| t.iter().all(|&c| c as usize > b)), "only later blocks: {t:?}");
+        assert!(!t[0].is_empty() && t[2].is_empty(), "{t:?}");
+        let want: Vec<f64> =
+            (0..3).map(|b| reach_between(d2[b], t[b].iter().map(|&c| d2[c as usize]).fold(d2[b], f64::max))).collect();
+        assert_eq!(list.block_reach(&d2), want);
+        assert_eq!(list.block_reach(&d2)[2], reach(9e-12), "the last block only reaches itself");
+        assert_eq!(list.block_reach(&[4e-12]), vec![reach(4e-12); 3], "one displacement for all");
+        assert_eq!(reach_between(4e-12, 4e-12), reach(4e-12));
+        let bad = list.block_reach(&[1e-12, f64::NAN, 9e-12]);
+        assert!(bad[1] == f64::INFINITY && (t[0].contains(&1) == (bad[0] == f64::INFINITY)), "{bad:?}");
+    }
+
     /// A pair whose slot is not a particle stops the pass with a panic (every kernel),
     /// before any load reads outside the arrays.
     #[test]
@@ -1208,7 +1281,7 @@ mod tests {
         let (inp, x) = (columns.inputs(&laws), &columns.x);
         list.pairs[3].j = x.len() as u32 + 5;
         let (mut f, mut t) = (vec![Vec3::ZERO; x.len()], vec![Vec3::ZERO; x.len()]);
-        evaluate_pairs(&mut list, &inp, &mut f, &mut t, PairKernel::best(), true, false, f64::INFINITY);
+        evaluate_pairs(&mut list, &inp, &mut f, &mut t, PairKernel::best(), true, false, &[f64::INFINITY]);
     }
 
     /// The AVX-512 and AVX2 picks take exactly the pairs the scalar rule takes, in order, at

@@ -89,11 +89,28 @@ pub fn gap_bound(dist: f64, r_i: f64, r_j: f64) -> f32 {
 /// law's creation test (d² ≤ (r_i + r_j)²) would not take it either: skipping it changes
 /// no bit.
 pub fn reach(max_d2: f64) -> f64 {
-    let reach = 2.0 * max_d2.sqrt() * (1.0 + GAP_MARGIN);
+    reach_between(max_d2, max_d2)
+}
+
+/// [`reach`] for pairs whose first particle has moved at most sqrt(`d2_i`) [m] and whose
+/// second at most sqrt(`d2_j`) since the build: the sum of the two distances, with the same
+/// margin (`reach(d2) = reach_between(d2, d2)`, bit for bit).
+pub fn reach_between(d2_i: f64, d2_j: f64) -> f64 {
+    let reach = (d2_i.sqrt() + d2_j.sqrt()) * (1.0 + GAP_MARGIN);
     if reach.is_finite() {
         reach
     } else {
         f64::INFINITY
+    }
+}
+
+/// The larger of `m` and `x`, NaN once either is (so a NaN displacement gives an infinite
+/// reach, as in [`reach`]).
+fn max_or_nan(m: f64, x: f64) -> f64 {
+    if x > m || x.is_nan() {
+        x
+    } else {
+        m
     }
 }
 
@@ -187,6 +204,9 @@ pub struct PairList {
     pub spills: Vec<Spills>,
     /// Particles per block ([`block_size`] of the particle count).
     pub block: usize,
+    /// Per block: the other blocks that hold the second particle of one of its pairs,
+    /// ascending (set by [`PairList::index_targets`] when the list is built; empty before).
+    pub targets: Vec<Vec<u32>>,
 }
 
 impl PairList {
@@ -213,6 +233,7 @@ impl PairList {
             forces_unknown: false,
             spills,
             block,
+            targets: Vec::new(),
         }
     }
 
@@ -271,6 +292,45 @@ impl PairList {
                 PairConst::of_pair(&params[pr.params as usize], of(radius), of(mass), of(inv_inertia))
             })
             .collect();
+    }
+
+    /// Set [`PairList::targets`] from the filled pairs.
+    pub fn index_targets(&mut self) {
+        let shift = self.block.max(1).trailing_zeros();
+        let bounds = self.blocks();
+        let starts = &self.fwd_start;
+        self.targets = bounds
+            .par_iter()
+            .enumerate()
+            .map(|(b, &(lo, hi, _))| {
+                let mut t: Vec<u32> = self.pairs[starts[lo] as usize..starts[hi] as usize]
+                    .iter()
+                    .map(|pr| pr.j >> shift)
+                    .filter(|&c| c as usize != b)
+                    .collect();
+                t.sort_unstable();
+                t.dedup();
+                t
+            })
+            .collect();
+    }
+
+    /// Per block, the reach of its pairs ([`reach_between`]) when no particle of block c has
+    /// moved more than sqrt(`d2[c]`) [m] since the build: with the block's own d2 and the
+    /// largest of its own and its [`PairList::targets`]'. With a single `d2`, or before
+    /// [`PairList::index_targets`], [`reach`] of the largest d2 for every block.
+    pub fn block_reach(&self, d2: &[f64]) -> Vec<f64> {
+        let n_blocks = self.block_count();
+        let indexed = d2.len() == n_blocks && self.targets.len() == n_blocks;
+        if !indexed {
+            return vec![reach(d2.iter().copied().fold(0.0, max_or_nan)); n_blocks];
+        }
+        (0..n_blocks)
+            .map(|b| {
+                let far = self.targets[b].iter().map(|&c| d2[c as usize]).fold(d2[b], max_or_nan);
+                reach_between(d2[b], far)
+            })
+            .collect()
     }
 
     /// Number of particles the list was built for.
