@@ -520,7 +520,7 @@ impl World {
         // The largest squared displacement since the last build, of all particles and of each
         // block's (one value for all when the drift was not done ahead).
         let (max_d2, d2_blocks) = match self.ahead.drifted.take() {
-            Some(max_d2) => (max_d2, std::mem::take(&mut self.ahead.drifted_blocks)),
+            Some(d2_blocks) => (d2_blocks.iter().copied().fold(0.0, f64::max), d2_blocks),
             None => {
                 let (max_d2, bad) = integrate::kick_drift(
                     &mut self.particles,
@@ -600,8 +600,7 @@ impl World {
         self.counters.gather_ns += lap.lap();
         // The next step's guard after its drift (the state is what that step leaves then).
         self.check(done.drift)?;
-        self.ahead.drifted = Some(done.max_d2);
-        self.ahead.drifted_blocks = done_blocks;
+        self.ahead.drifted = Some(done_blocks);
         Ok(None)
     }
 
@@ -1071,11 +1070,10 @@ pub(crate) struct Ahead {
     x: Vec<Vec3>,
     v: Vec<Vec3>,
     omega: Vec<Vec3>,
-    /// `Some(largest squared displacement since the last build [m²])` while the live state
-    /// is already the next step's after its first half kick and drift.
-    drifted: Option<f64>,
-    /// The same per block of the pair list, while `drifted` is `Some`.
-    drifted_blocks: Vec<f64>,
+    /// `Some(largest squared displacement since the last build [m²] of each block of the
+    /// pair list)` while the live state is already the next step's after its first half
+    /// kick and drift.
+    drifted: Option<Vec<f64>>,
 }
 
 impl Ahead {

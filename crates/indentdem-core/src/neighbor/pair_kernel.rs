@@ -1141,6 +1141,14 @@ mod tests {
         }
     }
 
+    /// Set every pair's gap bound from the present positions (the list's build).
+    fn set_gap_bounds(list: &mut PairList, c: &Columns) {
+        for pr in &mut list.pairs {
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            pr.gap_bound = crate::neighbor::pairs::gap_bound(c.x[i].distance(c.x[j]), c.radius[i], c.radius[j]);
+        }
+    }
+
     /// The skip of far pairs (gap bounds from the positions of the build, a reach from the
     /// largest displacement since) changes no bit, with every kernel: the same histories,
     /// forces, sums and spills as a pass that tests every pair. The particles moved by up to
@@ -1150,12 +1158,7 @@ mod tests {
     fn skipping_pairs_beyond_the_reach_changes_no_bit() {
         let (mut columns, mut list0, law) = bed();
         let laws = [law];
-        let built = columns.x.clone();
-        for pr in &mut list0.pairs {
-            let (i, j) = (pr.i as usize, pr.j as usize);
-            pr.gap_bound =
-                crate::neighbor::pairs::gap_bound(built[i].distance(built[j]), columns.radius[i], columns.radius[j]);
-        }
+        set_gap_bounds(&mut list0, &columns);
         let mut rng = seeded_rng(3);
         let mut u = |s: f64| (2.0 * uniform(&mut rng) - 1.0) * s;
         let mut max_d2: f64 = 0.0;
@@ -1189,12 +1192,7 @@ mod tests {
     fn skipping_pairs_beyond_their_blocks_reach_changes_no_bit() {
         let (mut columns, mut list0, law) = bed();
         let laws = [law];
-        let built = columns.x.clone();
-        for pr in &mut list0.pairs {
-            let (i, j) = (pr.i as usize, pr.j as usize);
-            pr.gap_bound =
-                crate::neighbor::pairs::gap_bound(built[i].distance(built[j]), columns.radius[i], columns.radius[j]);
-        }
+        set_gap_bounds(&mut list0, &columns);
         list0.index_targets();
         let (n_blocks, shift) = (list0.block_count(), list0.block.trailing_zeros());
         assert!(n_blocks == 3, "{n_blocks} blocks");
