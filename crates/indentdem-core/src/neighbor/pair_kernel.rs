@@ -894,7 +894,10 @@ fn batch<const HW: bool, const VEX: bool>(
     idx: &[usize; W],
     n: usize,
 ) {
-    let pr: [&Pair; W] = from_fn(|l| &b.pairs[idx[l]]);
+    debug_assert!(idx.iter().all(|&k| k < b.pairs.len()));
+    // SAFETY: every index is one of the block's pairs: `pick` appends only k < k1 <= the
+    // block's pair count (asserted there), and `block` passes only what `pick` appended.
+    let pr: [&Pair; W] = from_fn(|l| unsafe { b.pairs.get_unchecked(idx[l]) });
     let (i, j): ([usize; W], [usize; W]) = (from_fn(|l| pr[l].i as usize), from_fn(|l| pr[l].j as usize));
     // One parameter set for the whole batch (one material) is the common case: broadcast.
     let params0 = pr[0].params;
