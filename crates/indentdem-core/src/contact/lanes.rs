@@ -145,7 +145,7 @@ impl M {
     /// Read from each lane's sign bit: a mask lane is all ones or all zeros (comparisons,
     /// [`M::from_bools`] and the bitwise operations keep it so), and the compiler makes two
     /// `vmovmskpd` of the sign bits where it made a test and a set per lane of `!= 0`
-    /// (AVX2, the 29 000 bed: 5.4 % fewer instructions per step).
+    /// (AVX2, the 29 000 bed: about 5 % fewer instructions per step, callgrind).
     #[inline(always)]
     pub fn bits(self) -> u32 {
         debug_assert!(self.0.iter().all(|&m| m == 0 || m == u64::MAX), "a mask lane is all ones or all zeros");
