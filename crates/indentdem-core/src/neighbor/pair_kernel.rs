@@ -921,7 +921,7 @@ fn batch<const HW: bool, const VEX: bool>(
     // field reads.
     debug_assert_eq!((b.konst.len(), b.hist.len()), (b.pairs.len(), b.pairs.len()));
     // SAFETY: HW (VEX) is set only in the AVX-512 (AVX2 or AVX-512) build. Every index is
-    // below the block's pair count (`pr` above indexed the pairs with them), which is the
+    // below the block's pair count (as for `pr` above: `pick` appends no other), which is the
     // length of `konst` and of `hist`: `evaluate_pairs` checks that the list's arrays are as
     // long and cuts them into blocks alike.
     let [f_ce, c_n, c_t, lever] = unsafe { rows4::<HW, VEX, _>(b.konst, idx) };
