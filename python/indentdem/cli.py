@@ -93,9 +93,24 @@ def handled(f):
         except KeyboardInterrupt:
             hint = f" Resume with: indentdem run --resume {_results}" if _results else ""
             click.echo(f"interrupted: the state of unfinished stages and runs is checkpointed.{hint}", err=True)
+            _forget_the_interrupt()
             sys.exit(130)
 
     return wrapper
+
+
+def _forget_the_interrupt() -> None:
+    """Let the exit status be 130 even under ``python -m indentdem.cli``.
+
+    CPython (3.8 and later) marks a KeyboardInterrupt as unhandled whenever one leaves code
+    run from a string (``exec`` of source text, as ``dataclasses`` and ``namedtuple`` do
+    while modules are imported), even if a caller catches it later; under ``-m`` the
+    interpreter then ends by killing itself with SIGINT, so a scheduler sees the job die of
+    a signal (status -2 to ``subprocess``) instead of exit 130. A signal that lands in such
+    code is rare but real (a CI run saw it). The mark is cleared at the start of every
+    evaluation of a string, so evaluating an empty one forgets it.
+    """
+    exec("")
 
 
 def _resolve(preset, config_file, sets):

@@ -241,11 +241,14 @@ def test_resume_refuses_a_different_configuration(study: Study, tmp_path):
 
 def test_sigterm_to_the_main_process_checkpoints_the_workers_and_resumes_to_the_same_summary(study: Study,
                                                                                              tmp_path):
-    """What a batch scheduler does: SIGTERM to the job's main process only."""
+    """What a batch scheduler does: SIGTERM to the job's main process only. The smoke runs
+    are short (a fast machine ran all four in 0.3 s), so the signal is sent as the longest
+    has begun; wherever it lands, from the runs to the report, the exit is 130 and the
+    resumed study's summary the same."""
     out = tmp_path / "sigterm"
     p = _start(out, "--jobs", "2")
-    _wait_for(out / "runs")  # the sweep has begun
-    time.sleep(0.3)
+    first = longest_first(study.cfg, plan_runs(study.cfg))[0]
+    _wait_for(out / "runs" / first.run_id / "progress.json")  # written as the run begins
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err.decode()
@@ -273,3 +276,20 @@ def test_sigterm_stops_the_workers_of_a_study_started_with_sigint_ignored(tmp_pa
     assert sorted(runs) == sorted(s.run_id for s in first_two), runs  # no other run began
     for name, files in runs.items():
         assert "run.ckpt" in files and "run.json" not in files, (name, files)  # stopped mid-way
+
+
+def test_an_interrupt_caught_from_string_code_still_exits_130_under_python_m(tmp_path):
+    """CPython kills a ``python -m`` process with SIGINT at exit when a KeyboardInterrupt
+    left code run from a string, even one caught since (a dataclass being created while a
+    module imports, when the SIGTERM lands): the CLI must still exit 130."""
+    (tmp_path / "interrupted_in_exec.py").write_text(
+        "from indentdem.cli import handled\n"
+        "@handled\n"
+        "def command():\n"
+        "    exec('raise KeyboardInterrupt')\n"
+        "command()\n"
+    )
+    r = subprocess.run([sys.executable, "-m", "interrupted_in_exec"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 130, (r.returncode, r.stderr)
+    assert "interrupted" in r.stderr and "Traceback" not in r.stderr
