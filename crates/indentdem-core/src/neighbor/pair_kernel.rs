@@ -993,9 +993,13 @@ fn batch<const HW: bool, const VEX: bool>(
     let active = r.active.bits();
     for (l, &k) in idx.iter().enumerate().take(n) {
         debug_assert!(r.touching.lane(l));
-        let pr = &mut b.pairs[k];
+        // SAFETY: k is one of the block's pairs, below the length of `pairs` and of `hist`
+        // (as for `pr` and the rows above). Without the two bounds checks the step took
+        // about 0.98x the time (AVX2, 1 thread, both versions in one process).
+        let pr = unsafe { b.pairs.get_unchecked_mut(k) };
         pr.active = (active >> l) & 1 != 0;
-        b.hist[k] = ContactHistory { delta_max: r.delta_max.0[l], spring: get(&r.spring, l) };
+        *unsafe { b.hist.get_unchecked_mut(k) } =
+            ContactHistory { delta_max: r.delta_max.0[l], spring: get(&r.spring, l) };
         let (f, t_i, t_j) = (get(&r.force_i, l), get(&r.torque_i, l), get(&r.torque_j, l));
         if b.record {
             b.force[k] = f;
