@@ -20,7 +20,13 @@
 # in which the changed code reads a static flag, and step_checkpoint switches it every
 # 10-20 steps in one process and times each setting (both settings see the same core at
 # the same time): A/A 1.000 over 12 runs, each run's ratio within 0.95-1.01. Such flags
-# are not committed.
+# are not committed. Check such a trial build against the real one, though: a second copy
+# of the pass in the binary can change how the compiler builds the first. In December
+# 2026 a trial build whose second copy evaluated the law in two halves of four lanes ran
+# its unchanged setting 1.17-1.28x slower than the production build (and its flag said
+# the halves were 0.85x), while the halves alone, built for real, were no faster (0.96-
+# 1.12x, more instructions). Time the trial build's unchanged setting against the
+# production binary (one after the other on one core, several rounds) before trusting it.
 set -euo pipefail
 A=$1
 B=$2
