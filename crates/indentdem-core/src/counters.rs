@@ -19,9 +19,10 @@ pub struct StageCounters {
     /// Particle–wall contact forces and wall loads.
     pub walls_ns: u64,
     /// Summing contact forces per particle, the second half kick and the wall loads (and
-    /// the next step's first half kick and drift, when done ahead). On one thread a step
-    /// that runs ahead does this for each block right after the block's pair pass; the
-    /// time of those parts is counted here, the rest in `pairs_ns`.
+    /// the next step's first half kick and drift, when done ahead). A step that runs ahead
+    /// does this for a block right after the block's pair pass where it can (every block
+    /// on one thread); the time of those parts, summed over the threads and divided by
+    /// their number, is counted here, the rest in `pairs_ns`.
     pub gather_ns: u64,
 }
 

@@ -20,7 +20,7 @@
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 /// `work` on every item; returns the results in item order. The items are cut into one
 /// contiguous run per thread of the pool, of about equal total `weight` ([`runs`]); each
@@ -59,6 +59,125 @@ pub fn map_blocks<T: Send, R: Send>(
         }
     });
     done.into_iter().map(|r| r.into_inner().expect("no panic while held").expect("every item done")).collect()
+}
+
+/// The least share of the work (by weight) whose second stage [`map_blocks_then`] must be
+/// able to do right after the first for it to do so; below it, all first stages and then
+/// all second stages, each thread on its own run in both. Measured with the pair pass and
+/// step 7 (one process alternating the two every 10–20 steps, 2 threads, AVX2, AMD EPYC,
+/// the 29 000 bed tiled): with a share of 0.51 (29 000 particles) the step took 1.018x as
+/// long at once (median of 6), 0.62 (58 000) 1.013x (4), 0.76 (116 000) 0.985x (4), 0.83
+/// (319 000) 0.955x (3), 0.90 (1 015 000) 0.925x (2).
+pub const AT_ONCE_FROM: f64 = 0.75;
+
+/// The share of the work (by `weights`) whose second stage [`map_blocks_then`] on `threads`
+/// threads can do right after the first: that of the items whose `needs` lie in their own
+/// thread's run (1 on one thread; 0 without work).
+pub(crate) fn at_once_share(weights: &[usize], needs: &[usize], threads: usize) -> f64 {
+    let total: usize = weights.iter().sum();
+    if threads.min(weights.len()) <= 1 {
+        return if total > 0 { 1.0 } else { 0.0 };
+    }
+    let at_once: usize = runs(weights, threads.min(weights.len()))
+        .into_iter()
+        .flat_map(|(lo, hi)| (lo..hi).filter(move |&k| needs[k] >= lo))
+        .map(|k| weights[k])
+        .sum();
+    if total > 0 {
+        at_once as f64 / total as f64
+    } else {
+        0.0
+    }
+}
+
+/// Two stages per item, as [`map_blocks`] hands them out: `first(k, item)` gives a result
+/// `S` that later items' second stage reads and a part `O` for the item's own second stage,
+/// `second(k, own, shared)`, which may read `shared[b]` (set) for every b in
+/// `needs[k]..k` and no other. Each thread runs its own run in item order and does an
+/// item's second stage right after its first when everything that stage reads is in its
+/// own run (done by itself, before: the others take only from a run's end), while the
+/// item's data are still in its cache; it keeps the other items' second stages for after
+/// every first stage is done, when all threads share them out. When that would leave less
+/// than [`AT_ONCE_FROM`] of the work to do at once, all first stages and then all second
+/// stages instead. On one thread, both stages item by item in order. Returns every `S`
+/// and every result, in item order.
+pub fn map_blocks_then<T: Send, S: Send + Sync, O: Send, R: Send>(
+    items: Vec<T>,
+    weight: impl Fn(&T) -> usize,
+    needs: &[usize],
+    first: impl Fn(usize, T) -> (S, O) + Sync,
+    second: impl Fn(usize, O, &[OnceLock<S>]) -> R + Sync,
+) -> (Vec<S>, Vec<R>) {
+    let n = items.len();
+    assert!(needs.len() == n && needs.iter().enumerate().all(|(k, &b)| b <= k), "each item needs only earlier items");
+    let shared: Vec<OnceLock<S>> = (0..n).map(|_| OnceLock::new()).collect();
+    let threads = rayon::current_num_threads().min(n);
+    let unwrap =
+        |shared: Vec<OnceLock<S>>| shared.into_iter().map(|s| s.into_inner().expect("every item done")).collect();
+    if threads <= 1 {
+        let mut out = Vec::with_capacity(n);
+        for (k, item) in items.into_iter().enumerate() {
+            let (s, own) = first(k, item);
+            let _ = shared[k].set(s);
+            out.push(second(k, own, &shared));
+        }
+        return (unwrap(shared), out);
+    }
+    let weights: Vec<usize> = items.iter().map(&weight).collect();
+    let own_runs = runs(&weights, threads);
+    if at_once_share(&weights, needs, threads) < AT_ONCE_FROM {
+        // Too few: every first stage, then every second stage (each thread the same run).
+        let (shared, own): (Vec<S>, Vec<O>) =
+            map_blocks(items.into_iter().enumerate().collect(), |(k, _)| weights[*k], |(k, t)| first(k, t))
+                .into_iter()
+                .unzip();
+        let shared: Vec<OnceLock<S>> = shared.into_iter().map(OnceLock::from).collect();
+        let out =
+            map_blocks(own.into_iter().enumerate().collect(), |(k, _)| weights[*k], |(k, o)| second(k, o, &shared));
+        return (unwrap(shared), out);
+    }
+    let left: Vec<AtomicU64> = own_runs.iter().map(|&(lo, hi)| AtomicU64::new(pack(lo, hi))).collect();
+    let todo: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
+    let done: Vec<Mutex<Option<R>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let kept: Vec<Mutex<Option<O>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let run_first = |k: usize, then_second: bool| {
+        let item = todo[k].lock().expect("no panic while held").take().expect("taken once");
+        let (s, own) = first(k, item);
+        let _ = shared[k].set(s);
+        if then_second {
+            *done[k].lock().expect("no panic while held") = Some(second(k, own, &shared));
+        } else {
+            *kept[k].lock().expect("no panic while held") = Some(own);
+        }
+    };
+    (0..threads).into_par_iter().with_max_len(1).for_each(|_| {
+        let home = rayon::current_thread_index().unwrap_or(0) % threads;
+        // Items lo..mine of the own run were all done here, in order (`usize::MAX` once
+        // another thread with the same home took one of them).
+        let (lo, mut mine) = (own_runs[home].0, own_runs[home].0);
+        while let Some(k) = take(&left[home], End::First) {
+            let in_order = k == mine;
+            mine = if in_order { k + 1 } else { usize::MAX };
+            run_first(k, in_order && needs[k] >= lo);
+        }
+        for run in (1..threads).map(|d| &left[(home + d) % threads]) {
+            while let Some(k) = take(run, End::Last) {
+                run_first(k, false);
+            }
+        }
+    });
+    let waiting: Vec<usize> = (0..n).filter(|&k| kept[k].lock().expect("no panic while held").is_some()).collect();
+    let late = map_blocks(
+        waiting.iter().map(|&k| (k, kept[k].lock().expect("no panic while held").take().expect("kept"))).collect(),
+        |_| 1,
+        |(k, own)| second(k, own, &shared),
+    );
+    for (&k, r) in waiting.iter().zip(late) {
+        *done[k].lock().expect("no panic while held") = Some(r);
+    }
+    let out =
+        done.into_iter().map(|r| r.into_inner().expect("no panic while held").expect("every item done")).collect();
+    (unwrap(shared), out)
 }
 
 /// `threads` contiguous runs `lo..hi` of the items, together all of them in order, each
@@ -135,6 +254,77 @@ mod tests {
         }
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         assert!(pool.install(|| map_blocks(Vec::<u8>::new(), |_| 0, |x| x)).is_empty());
+    }
+
+    /// `map_blocks_then` with `needs`, on pools of 1, 2, 3 and 8 threads: each stage once
+    /// per item, every second stage after the first stages it reads, the outputs in item
+    /// order; returns per pool how many second stages ran before every first stage was done.
+    fn two_stages(needs: &[usize], weight: impl Fn(usize) -> usize + Sync) -> Vec<usize> {
+        use std::sync::atomic::AtomicUsize;
+        let n = needs.len();
+        [1, 2, 3, 8]
+            .into_iter()
+            .map(|threads| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let (firsts, early) = (AtomicUsize::new(0), AtomicUsize::new(0));
+                let (shared, out) = pool.install(|| {
+                    map_blocks_then(
+                        (0..n).collect(),
+                        |&k| weight(k),
+                        needs,
+                        |k, item| {
+                            assert_eq!(k, item);
+                            std::thread::sleep(std::time::Duration::from_micros(100));
+                            firsts.fetch_add(1, Ordering::SeqCst);
+                            (k * 10, k * 100)
+                        },
+                        |k, own, shared| {
+                            assert_eq!(own, k * 100);
+                            for (b, s) in shared.iter().enumerate().take(k + 1).skip(needs[k]) {
+                                assert_eq!(s.get(), Some(&(b * 10)), "item {k} reads {b} ({threads} threads)");
+                            }
+                            if firsts.load(Ordering::SeqCst) < n {
+                                early.fetch_add(1, Ordering::SeqCst);
+                            }
+                            k * 1000
+                        },
+                    )
+                });
+                assert_eq!(shared, (0..n).map(|k| k * 10).collect::<Vec<_>>());
+                assert_eq!(out, (0..n).map(|k| k * 1000).collect::<Vec<_>>());
+                assert_eq!(firsts.into_inner(), n);
+                early.into_inner()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn two_stages_each_once_in_order_and_after_what_they_read() {
+        // Each item needs only itself: every second stage can follow its first at once.
+        let early = two_stages(&(0..40).collect::<Vec<_>>(), |_| 1);
+        assert_eq!(early[0], 39, "one thread: both stages item by item");
+        assert!(early[1..].iter().all(|&e| e > 0), "some at once on every pool: {early:?}");
+        // Each item needs its predecessor: on one thread at once, on several the items of
+        // a run that need the previous run's last item wait (a small share: still at once).
+        let early = two_stages(&[0].into_iter().chain(0..39).collect::<Vec<_>>(), |_| 1);
+        assert_eq!(early[0], 39);
+        assert!(early[1] > 0, "{early:?}");
+        // Everything needs item 0: on several threads below the share done at once, so all
+        // first stages come first.
+        let early = two_stages(&[0; 40], |k| k % 7 + 1);
+        assert_eq!(early[0], 39);
+        assert!(early[1..].iter().all(|&e| e == 0), "{early:?}");
+        assert!(two_stages(&[], |_| 1).iter().all(|&e| e == 0));
+    }
+
+    #[test]
+    fn the_share_done_at_once_counts_the_items_whose_needs_are_in_their_run() {
+        assert_eq!(at_once_share(&[1; 4], &[0, 0, 0, 0], 1), 1.0);
+        assert_eq!(at_once_share(&[1; 4], &[0, 1, 2, 3], 2), 1.0);
+        assert_eq!(at_once_share(&[1; 4], &[0, 0, 0, 0], 2), 0.5); // runs 0..2 and 2..4
+        assert_eq!(at_once_share(&[1; 4], &[0, 0, 1, 2], 2), 0.75); // item 2 needs 1
+        assert_eq!(at_once_share(&[3, 1, 1, 1], &[0, 0, 0, 0], 2), 0.5); // runs 0..1, 1..4
+        assert_eq!(at_once_share(&[], &[], 2), 0.0);
     }
 
     #[test]

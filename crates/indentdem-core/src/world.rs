@@ -29,8 +29,9 @@
 //! contact's force for the probes (step 6), unless a condition on the particles may end
 //! the run after it; so after a normal end of a run the forces are the last step's, and
 //! after a failure in such a step they are marked unknown (`PairList::forces_unknown`).
-//! On one thread such a step does steps 6 and 7 block by block, each block's step 7
-//! right after its pair pass (`World::pairs_then_finish`): the same operations in the
+//! Such a step does steps 6 and 7 block by block, each block's step 7 right after its
+//! pair pass, on one thread, and on several wherever the blocks that send a block spills
+//! are of the same thread's run (`World::pairs_then_finish`): the same operations in the
 //! same order.
 //!
 //! Every reduction has a fixed order, so results are bitwise identical for any number
@@ -564,10 +565,12 @@ impl World {
         let rest = ahead && stops.iter().any(StopCondition::reads_particles);
         // 6. particle–particle contacts; their forces are kept when this step may end the run.
         // 7. finish and second half kick, with the guard; ahead when the next step is sure.
-        // On one thread, when ahead, 7 follows 6 block by block (`pairs_then_finish`).
+        // When ahead, 7 follows 6 block by block where it can (`pairs_then_finish`).
         let record = !ahead || rest;
-        let (done, done_blocks) = if ahead && self.threads() == 1 {
+        let (done, done_blocks) = if ahead {
+            // Step 7's share of the wall time: its time on all threads over their number.
             let (done, done_blocks, finish_ns) = self.pairs_then_finish(record, &d2_blocks, rest);
+            let finish_ns = finish_ns / self.threads().max(1) as u64;
             self.counters.pairs_ns += lap.lap().saturating_sub(finish_ns);
             self.counters.gather_ns += finish_ns;
             (done, done_blocks)
@@ -931,27 +934,30 @@ impl World {
         // The blocks' runs are the pair pass's (the same weights), so that a thread
         // finishes the blocks whose sums it has just made (`parallel`).
         let list_blocks = pl.blocks();
+        let spills: Vec<&Spills> = pl.spills.iter().collect();
         let blocks = crate::parallel::map_blocks(
             jobs,
             |(k, _)| list_blocks[*k].2,
-            |(k, ((f, t), vel))| finish_block(k, block, f, t, vel, &pl.spills[..k], walls, wi, &data, &c, kernel),
+            |(k, ((f, t), vel))| finish_block(k, block, f, t, vel, &spills[..k], walls, wi, &data, &c, kernel),
         );
         // In block order, so the energy has the bits of Particles::kinetic_energy.
         let d2 = blocks.iter().map(|b| b.max_d2).collect();
         (blocks.into_iter().fold(Finished::default(), Finished::then), d2)
     }
 
-    /// Steps 6 and 7 of a step that runs ahead, on one thread: each block's pair pass and
-    /// right after it the block's step 7, in block order (by then every earlier block has
-    /// sent its spills, and only earlier blocks send any), while its sums and its
-    /// particles' state are still in the cache; the same operations in the same order as
+    /// Steps 6 and 7 of a step that runs ahead: each block's pair pass and, as soon as
+    /// every block that sends it spills has had its pass, the block's step 7 (on one
+    /// thread, right after its pass, in block order; on several, see
+    /// [`pair_kernel::evaluate_pairs_then`]), while its sums and its particles' state are
+    /// still in the cache; the same operations in the same order as
     /// [`World::compute_pairs`] then [`World::finish`], so the same bits. Also returns each
-    /// block's [`Finished::max_d2`] and the time of the blocks' step 7 [ns].
+    /// block's [`Finished::max_d2`] and the time of the blocks' step 7 [ns], summed over
+    /// the threads.
     ///
     /// Measured in one process alternating this with the two passes every 10–20 steps
-    /// (AVX2, AMD EPYC): the step 0.940x as long on a 319 000-particle bed (10 runs,
-    /// 0.916–0.997), where the separate pass 7 found the blocks' data out of the caches,
-    /// and the same on the 29 000 bed (1.001, 16 runs, 0.972–1.024).
+    /// (AVX2, AMD EPYC, one thread): the step 0.940x as long on a 319 000-particle bed (10
+    /// runs, 0.916–0.997), where the separate pass 7 found the blocks' data out of the
+    /// caches, and the same on the 29 000 bed (1.001, 16 runs, 0.972–1.024).
     fn pairs_then_finish(&mut self, record: bool, d2_blocks: &[f64], rest: bool) -> (Finished, Vec<f64>, u64) {
         let n = self.particles.len();
         self.ahead.resize(n);
@@ -971,7 +977,12 @@ impl World {
         let prefetch = n >= pair_kernel::PREFETCH_FROM;
         let block = self.pairs.block;
         let a = &mut self.ahead;
-        let mut next = a.x.chunks_mut(block).zip(a.v.chunks_mut(block)).zip(a.omega.chunks_mut(block));
+        let next: Vec<NextBlock> =
+            a.x.chunks_mut(block)
+                .zip(a.v.chunks_mut(block))
+                .zip(a.omega.chunks_mut(block))
+                .map(|((x, v), w)| NextBlock { x, v, w })
+                .collect();
         let (v, omega) = (&p.v, &p.omega);
         let blocks = pair_kernel::evaluate_pairs_then(
             &mut self.pairs,
@@ -982,12 +993,11 @@ impl World {
             record,
             prefetch,
             d2_blocks,
-            |k, f, t, earlier| {
+            next,
+            |k, f, t, next, earlier| {
                 let mut lap = Lap::start();
-                let ((x, nv), nw) = next.next().expect("one next-state block per block");
                 let slots = k * block..k * block + f.len();
-                let vel =
-                    Velocities::Ahead { v: &v[slots.clone()], w: &omega[slots], next: NextBlock { x, v: nv, w: nw } };
+                let vel = Velocities::Ahead { v: &v[slots.clone()], w: &omega[slots], next };
                 let done = finish_block(k, block, f, t, vel, earlier, walls, wi, &data, &c, kernel);
                 (done, lap.lap())
             },
@@ -995,6 +1005,15 @@ impl World {
         let finish_ns = blocks.iter().map(|b| b.1).sum();
         let d2 = blocks.iter().map(|b| b.0.max_d2).collect();
         (blocks.into_iter().map(|b| b.0).fold(Finished::default(), Finished::then), d2, finish_ns)
+    }
+
+    /// The share of the pair pass's work (by pairs) whose step 7 a step run ahead on
+    /// `threads` threads can do right after the block's pair pass, in the cache (see
+    /// [`World::pairs_then_finish`]): 1 on one thread. Below 0.75 (`AT_ONCE_FROM` of the
+    /// module `parallel`) such a step does every block's step 7 after all pair passes.
+    pub fn finish_at_once_share(&self, threads: usize) -> f64 {
+        let weights: Vec<usize> = self.pairs.blocks().iter().map(|b| b.2).collect();
+        crate::parallel::at_once_share(&weights, &self.pairs.lowest_sources(), threads)
     }
 
     /// Step 7's constants; `rest`: also measure what [`StopCondition::AtRest`] reads.
@@ -1041,7 +1060,7 @@ fn finish_block(
     f: &mut [Vec3],
     t: &mut [Vec3],
     vel: Velocities,
-    earlier: &[Spills],
+    earlier: &[&Spills],
     walls: &[Wall],
     wi: &WallIndex,
     data: &ParticleData,

@@ -157,13 +157,16 @@ pub fn evaluate_pairs(
     list.spills = spills;
 }
 
-/// [`evaluate_pairs`] on the calling thread, the blocks in order, calling `then(k, f, t,
-/// earlier)` right after block k's pass with the block's sums `f` and `t` (its slots only)
-/// and the spills of blocks 0..k, which are then all that block k receives (pairs reach
-/// only later blocks). Returns what `then` returned, in block order. The same bits as
-/// [`evaluate_pairs`].
+/// [`evaluate_pairs`], calling `then(k, f, t, extra, earlier)` after block k's pass with
+/// the block's sums `f` and `t` (its slots only), `extra[k]`, and the spills of the blocks
+/// from [`PairList::lowest_sources`]`[k]` to k − 1, in block order: all that block k
+/// receives (pairs reach only later blocks, and none from before that). On the pool's
+/// threads as [`crate::parallel::map_blocks_then`]: a thread calls `then` for a block of its
+/// own run right after the block's pass when every block that sends to it is of that run,
+/// and for the others once every pass is done. Returns what `then` returned, in block
+/// order. The same bits as [`evaluate_pairs`] on any number of threads.
 #[allow(clippy::too_many_arguments)]
-pub fn evaluate_pairs_then<R>(
+pub fn evaluate_pairs_then<X: Send, R: Send>(
     list: &mut PairList,
     inp: &PairInputs,
     f: &mut [Vec3],
@@ -172,17 +175,28 @@ pub fn evaluate_pairs_then<R>(
     record: bool,
     prefetch: bool,
     d2: &[f64],
-    mut then: impl FnMut(usize, &mut [Vec3], &mut [Vec3], &[Spills]) -> R,
+    extra: Vec<X>,
+    then: impl Fn(usize, &mut [Vec3], &mut [Vec3], X, &[&Spills]) -> R + Sync,
 ) -> Vec<R> {
+    let needs = list.lowest_sources();
     let blocks = into_blocks(list, inp, f, t, kernel, record, d2);
-    let (mut done, mut out) = (Vec::with_capacity(blocks.len()), Vec::with_capacity(blocks.len()));
-    for (k, mut b) in blocks.into_iter().enumerate() {
-        run_block(&mut b, inp, kernel, prefetch);
-        let Block { f, t, spills, .. } = b;
-        done.push(spills);
-        out.push(then(k, f, t, &done[..k]));
-    }
-    list.spills = done;
+    assert_eq!(extra.len(), blocks.len(), "one extra per block");
+    let (spills, out) = crate::parallel::map_blocks_then(
+        blocks.into_iter().zip(extra).collect(),
+        |(b, _)| b.pairs.len(),
+        &needs,
+        |_, (mut b, x)| {
+            run_block(&mut b, inp, kernel, prefetch);
+            let Block { f, t, spills, .. } = b;
+            (spills, (f, t, x))
+        },
+        |k, (f, t, x), sent| {
+            let earlier: Vec<&Spills> =
+                sent[needs[k]..k].iter().map(|s| s.get().expect("an earlier block's pass done")).collect();
+            then(k, f, t, x, &earlier)
+        },
+    );
+    list.spills = spills;
     out
 }
 

@@ -315,6 +315,23 @@ impl PairList {
             .collect();
     }
 
+    /// Per block c, the first block that may send it spills: the lowest b whose
+    /// [`PairList::targets`] hold c (c itself when none does), or 0 for every block before
+    /// [`PairList::index_targets`].
+    pub fn lowest_sources(&self) -> Vec<usize> {
+        let n_blocks = self.block_count();
+        if self.targets.len() != n_blocks {
+            return vec![0; n_blocks];
+        }
+        let mut lowest: Vec<usize> = (0..n_blocks).collect();
+        for (b, targets) in self.targets.iter().enumerate() {
+            for &c in targets {
+                lowest[c as usize] = lowest[c as usize].min(b);
+            }
+        }
+        lowest
+    }
+
     /// Per block, the reach of its pairs ([`reach_between`]) when no particle of block c has
     /// moved more than sqrt(`d2[c]`) [m] since the build: with the block's own d2 and the
     /// largest of its own and its [`PairList::targets`]'. With a single `d2`, or before
