@@ -64,10 +64,10 @@ pub fn map_blocks<T: Send, R: Send>(
 /// The least share of the work (by weight) whose second stage [`map_blocks_then`] must be
 /// able to do right after the first for it to do so; below it, all first stages and then
 /// all second stages, each thread on its own run in both. Measured with the pair pass and
-/// step 7 (one process alternating the two every 10–20 steps, 2 threads, AVX2, AMD EPYC,
-/// the 29 000 bed tiled): with a share of 0.51 (29 000 particles) the step took 1.018x as
-/// long at once (median of 6), 0.62 (58 000) 1.013x (4), 0.76 (116 000) 0.985x (4), 0.83
-/// (319 000) 0.955x (3), 0.90 (1 015 000) 0.925x (2).
+/// step 7 (one process alternating this with the two passes every 10–20 steps, 2 threads,
+/// AVX2, AMD EPYC, the 29 000 bed tiled), the step took, with as much at once as could be:
+/// share 0.51 (29 000 particles) 1.018x as long (median of 6 runs), 0.62 (58 000) 1.013x
+/// (4), 0.76 (116 000) 0.985x (8), 0.83 (319 000) 0.958x (7), 0.90 (1 015 000) 0.921x (5).
 pub const AT_ONCE_FROM: f64 = 0.75;
 
 /// The share of the work (by `weights`) whose second stage [`map_blocks_then`] on `threads`
