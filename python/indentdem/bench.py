@@ -217,29 +217,54 @@ def main_bench(**kw) -> None:
     print(json.dumps(run_bench(**kw)), flush=True)
 
 
-def main_sizes(sizes: list[int], *, n_particles: int, steps: int, **kw) -> None:
+def main_sizes(sizes: list[int], *, n_particles: int, steps: int, rounds: int = 1, **kw) -> None:
     """The scaling curve: for each size, the settled bed of ``n_particles`` tiled to at least
     that many particles, timed in its own process (so each peak memory is its own) for about
-    the same work (``steps`` steps of 29 000 particles); one JSON line per size."""
+    the same work (``steps`` steps of 29 000 particles); one JSON line per size. With
+    ``rounds`` > 1 the sizes are timed that many times, in turn forwards and backwards (so
+    that the speed of a core drifting over minutes, as on shared VMs, falls on every size
+    alike), each line with its ``round``, and a last line gives each size's median rate and
+    the largest median over the smallest (``scaling_summary``)."""
     import subprocess
 
     settled_bed(n_particles, kw.get("seed", 1), threads=kw.get("threads", 0), bed_file=kw.get("bed_file"))
-    for size in sizes:
-        tiles = max(1, math.ceil(size / n_particles))
-        n = tiles * n_particles
-        args = [sys.executable, "-m", "indentdem.cli", "bench", "--particles", str(n_particles), "--tiles", str(tiles),
-                "--steps", str(max(20, round(steps * PAPER_PARTICLES / n))), "--threads", str(kw.get("threads", 0)),
-                "--seed", str(kw.get("seed", 1)), "--zeta", str(kw.get("zeta", 0.4)),
-                "--warmup", str(kw.get("warmup", 200))]
-        if kw.get("bed_file"):
-            args += ["--bed", str(kw["bed_file"])]
-        if kw.get("pair_kernel"):
-            args += ["--pair-kernel", kw["pair_kernel"]]
-        out = subprocess.run(args, capture_output=True, text=True)
-        if out.returncode != 0:
-            raise SystemExit(f"bench at {n} particles failed:\n{out.stderr}")
-        print(out.stdout.strip(), flush=True)
+    rates: dict[int, list[float]] = {}
+    for r in range(rounds):
+        for size in sizes if r % 2 == 0 else sizes[::-1]:
+            tiles = max(1, math.ceil(size / n_particles))
+            n = tiles * n_particles
+            args = [sys.executable, "-m", "indentdem.cli", "bench", "--particles", str(n_particles), "--tiles",
+                    str(tiles), "--steps", str(max(20, round(steps * PAPER_PARTICLES / n))), "--threads",
+                    str(kw.get("threads", 0)), "--seed", str(kw.get("seed", 1)), "--zeta", str(kw.get("zeta", 0.4)),
+                    "--warmup", str(kw.get("warmup", 200))]
+            if kw.get("bed_file"):
+                args += ["--bed", str(kw["bed_file"])]
+            if kw.get("pair_kernel"):
+                args += ["--pair-kernel", kw["pair_kernel"]]
+            out = subprocess.run(args, capture_output=True, text=True)
+            if out.returncode != 0:
+                raise SystemExit(f"bench at {n} particles failed:\n{out.stderr}")
+            if rounds == 1:
+                print(out.stdout.strip(), flush=True)
+                continue
+            line = json.loads([ln for ln in out.stdout.splitlines() if ln.startswith("{")][-1])
+            rates.setdefault(line["n_particles"], []).append(line["particle_steps_per_s"])
+            print(json.dumps({"round": r + 1, **line}), flush=True)
+    if rounds > 1:
+        print(json.dumps(scaling_summary(rates, threads=kw.get("threads", 0))), flush=True)
 
 
-__all__ = ["RestCriteria", "bed_from_file", "build_bed", "die_diameter", "run_bench", "settle", "settled_bed",
-           "tiled_bed"]
+def scaling_summary(rates: dict[int, list[float]], *, threads: int) -> dict:
+    """Each size's median, lowest and highest rate [particle-steps/s] over its rounds, and
+    the largest median over the smallest: the flatness of the cost per particle-step
+    (1.0 is flat)."""
+    per_size = [{"n_particles": n, "rounds": len(v), "median_particle_steps_per_s": round(float(np.median(v))),
+                 "min_particle_steps_per_s": round(min(v)), "max_particle_steps_per_s": round(max(v))}
+                for n, v in sorted(rates.items())]
+    medians = [s["median_particle_steps_per_s"] for s in per_size]
+    return {"scaling": {"threads": threads, "per_size": per_size,
+                        "max_over_min_of_medians": round(max(medians) / min(medians), 4) if medians else None}}
+
+
+__all__ = ["RestCriteria", "bed_from_file", "build_bed", "die_diameter", "run_bench", "scaling_summary", "settle",
+           "settled_bed", "tiled_bed"]

@@ -38,11 +38,14 @@ def main() -> None:
               help="Time this many copies of the bed side by side (without their dies), with their contacts.")
 @click.option("--sizes", default=None, metavar="N1,N2,...",
               help="The scaling curve: time the bed tiled to each of these particle counts, one JSON line each.")
+@click.option("--rounds", default=1, show_default=True, type=click.IntRange(min=1),
+              help="With --sizes: time the sizes this many times, forwards and backwards in turn, and end with "
+                   "each size's median and the largest median over the smallest.")
 @click.option("--pair-kernel", default=None, type=click.Choice(["avx512", "avx2", "portable"]),
               help="Compilation of the particle-particle pass [default: the widest this CPU runs]; "
                    "all give the same bits.")
 def bench(particles: int, steps: int, threads: int, seed: int, zeta: float, warmup: int, rebuild_bed: bool,
-          bed_file: Path | None, tiles: int, sizes: str | None, pair_kernel: str | None) -> None:
+          bed_file: Path | None, tiles: int, sizes: str | None, rounds: int, pair_kernel: str | None) -> None:
     """Time the engine on a settled bed of the paper's particles; prints one JSON line.
 
     The bed is built (generated and settled with the full contact law) on first use and
@@ -55,9 +58,11 @@ def bench(particles: int, steps: int, threads: int, seed: int, zeta: float, warm
             counts = [int(v) for v in sizes.split(",")]
         except ValueError:
             raise click.BadParameter(f"{sizes!r}: give particle counts separated by commas", param_hint="--sizes")
-        main_sizes(counts, n_particles=particles, steps=steps, threads=threads, seed=seed, zeta=zeta, warmup=warmup,
-                   bed_file=bed_file, pair_kernel=pair_kernel)
+        main_sizes(counts, n_particles=particles, steps=steps, rounds=rounds, threads=threads, seed=seed, zeta=zeta,
+                   warmup=warmup, bed_file=bed_file, pair_kernel=pair_kernel)
         return
+    if rounds != 1:
+        raise click.UsageError(f"--rounds {rounds}: rounds are of the --sizes curve; give --sizes too")
     main_bench(n_particles=particles, steps=steps, threads=threads, seed=seed, zeta=zeta, warmup=warmup,
                rebuild=rebuild_bed, bed_file=bed_file, tiles=tiles, pair_kernel=pair_kernel)
 

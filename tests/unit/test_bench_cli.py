@@ -62,6 +62,37 @@ def test_sizes_print_one_line_per_size(tmp_path):
     assert [ln["n_particles"] for ln in lines] == [100, 300]
 
 
+def test_sizes_in_rounds_alternate_their_order_and_end_with_the_medians(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "INDENTDEM_CACHE": str(tmp_path)}
+    r = subprocess.run([sys.executable, "-m", "indentdem.cli", "bench", "--particles", "100", "--steps", "20",
+                        "--warmup", "10", "--threads", "1", "--sizes", "100,250", "--rounds", "3"],
+                       capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    lines = [json.loads(ln) for ln in r.stdout.splitlines() if ln.startswith("{")]
+    runs, summary = lines[:-1], lines[-1]["scaling"]
+    assert [(ln["round"], ln["n_particles"]) for ln in runs] == [(1, 100), (1, 300), (2, 300), (2, 100), (3, 100),
+                                                                 (3, 300)]
+    # The same state in every round, at each size.
+    for n in (100, 300):
+        assert len({ln["state_digest"] for ln in runs if ln["n_particles"] == n}) == 1
+    assert [s["n_particles"] for s in summary["per_size"]] == [100, 300] and summary["threads"] == 1
+    for s in summary["per_size"]:
+        rates = sorted(ln["particle_steps_per_s"] for ln in runs if ln["n_particles"] == s["n_particles"])
+        assert s["rounds"] == 3 and s["median_particle_steps_per_s"] == rates[1]
+        assert (s["min_particle_steps_per_s"], s["max_particle_steps_per_s"]) == (rates[0], rates[2])
+    medians = [s["median_particle_steps_per_s"] for s in summary["per_size"]]
+    assert summary["max_over_min_of_medians"] == round(max(medians) / min(medians), 4)
+
+
+def test_rounds_without_sizes_are_refused(tmp_path):
+    result = CliRunner().invoke(main, ["bench", "--rounds", "3"], env={"INDENTDEM_CACHE": str(tmp_path)})
+    assert result.exit_code == 2 and "--sizes" in result.output
+
+
 def test_every_pair_kernel_gives_the_same_state(tmp_path):
     """The portable build of the particle-particle pass and the vector builds this CPU has
     reach the same state bit for bit; an unknown kernel name is refused."""
