@@ -124,7 +124,6 @@ pub fn map_blocks_then<T: Send, S: Send + Sync, O: Send, R: Send>(
         return (unwrap(shared), out);
     }
     let weights: Vec<usize> = items.iter().map(&weight).collect();
-    let own_runs = runs(&weights, threads);
     if at_once_share(&weights, needs, threads) < AT_ONCE_FROM {
         // Too few: every first stage, then every second stage (each thread the same run).
         let (shared, own): (Vec<S>, Vec<O>) =
@@ -136,6 +135,7 @@ pub fn map_blocks_then<T: Send, S: Send + Sync, O: Send, R: Send>(
             map_blocks(own.into_iter().enumerate().collect(), |(k, _)| weights[*k], |(k, o)| second(k, o, &shared));
         return (unwrap(shared), out);
     }
+    let own_runs = runs(&weights, threads);
     let left: Vec<AtomicU64> = own_runs.iter().map(|&(lo, hi)| AtomicU64::new(pack(lo, hi))).collect();
     let todo: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
     let done: Vec<Mutex<Option<R>>> = (0..n).map(|_| Mutex::new(None)).collect();

@@ -945,11 +945,12 @@ impl World {
         (blocks.into_iter().fold(Finished::default(), Finished::then), d2)
     }
 
-    /// Steps 6 and 7 of a step that runs ahead: each block's pair pass and, as soon as
-    /// every block that sends it spills has had its pass, the block's step 7 (on one
-    /// thread, right after its pass, in block order; on several, see
-    /// [`pair_kernel::evaluate_pairs_then`]), while its sums and its particles' state are
-    /// still in the cache; the same operations in the same order as
+    /// Steps 6 and 7 of a step that runs ahead: each block's pair pass and right after it
+    /// the block's step 7, while its sums and its particles' state are still in the cache,
+    /// where every block that sends it spills has had its pass on the same thread (always
+    /// on one thread; on several, only where such blocks hold at least three quarters of
+    /// the pairs: `parallel::AT_ONCE_FROM`); else the block's step 7 once every pair pass is
+    /// done (see [`pair_kernel::evaluate_pairs_then`]). The same operations in the same order as
     /// [`World::compute_pairs`] then [`World::finish`], so the same bits. Also returns each
     /// block's [`Finished::max_d2`] and the time of the blocks' step 7 [ns], summed over
     /// the threads.

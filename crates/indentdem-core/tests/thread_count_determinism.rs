@@ -38,3 +38,29 @@ fn one_two_and_three_threads_give_the_same_state_digest() {
         }
     }
 }
+
+/// The same with 4000 particles whose slots are never re-sorted, in the order of the
+/// column's layers: a block then receives spills mostly from the blocks just below it, so
+/// for the first 100 steps or so a step that runs ahead on 2 threads does most blocks'
+/// integration pass right after their pair pass on the thread that ran it
+/// (`World::finish_at_once_share` at least 0.75; it then falls as the contacts spread),
+/// and the rest after every pair pass. The same digests on 1, 2 and 3 threads.
+#[test]
+fn the_integration_pass_done_at_once_on_several_threads_gives_the_same_bits() {
+    let digests = |threads: usize| {
+        let mut world = common::column_sorted_every(4000, 11, 0);
+        world.set_threads(threads).unwrap();
+        let (mut out, mut at_once) = (Vec::new(), 0);
+        for _ in 0..8 {
+            at_once += (world.finish_at_once_share(2) >= 0.75) as usize;
+            world.run(50).unwrap();
+            out.push(world.state_digest());
+        }
+        (out, at_once)
+    };
+    let (one, at_once) = digests(1);
+    assert!(at_once >= 2, "the integration pass must be done at once on 2 threads for a while: {at_once} of 8 chunks");
+    for threads in [2, 3] {
+        assert_eq!(one, digests(threads).0, "1 and {threads} threads");
+    }
+}

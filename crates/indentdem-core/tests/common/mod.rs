@@ -48,6 +48,12 @@ pub fn materials() -> MaterialTable {
 /// `n / 9` per layer, moving at 0.05–0.3 m/s in random directions and spinning at up to
 /// 200 rad/s.
 pub fn column(n: usize, seed: u64) -> World {
+    column_sorted_every(n, seed, 1)
+}
+
+/// [`column`] with the slots re-sorted at every `sort_every`-th list build (0: never, so
+/// that they stay in the order of the layers they were placed in).
+pub fn column_sorted_every(n: usize, seed: u64, sort_every: u32) -> World {
     let mut rng = seeded_rng(seed);
     let mut u = move || uniform(&mut rng);
     let spacing = 2.0 * R_MAX + 2e-6;
@@ -92,7 +98,7 @@ pub fn column(n: usize, seed: u64) -> World {
         gravity: Vec3::new(0.0, 0.0, -9.81),
         dt: DT,
         skin: SKIN,
-        sort_every: 1,
+        sort_every,
     };
     let mut world = World::new(cfg, materials(), &init, seed).expect("valid column");
     let wall = paper_wall_material();
