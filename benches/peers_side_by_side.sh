@@ -39,6 +39,7 @@ ours() {
   done
 }
 
+set -m  # each background loop in a process group of its own, so that it can be stopped whole
 printf '%-6s %-9s %-6s %-14s %-14s %-10s %s\n' round peer cores indentdem peer ratio "runs counted"
 for k in $(seq 1 "$ROUNDS"); do
   if [ $((k % 2)) = 1 ]; then mine=0 theirs=1; else mine=1 theirs=0; fi
@@ -54,9 +55,11 @@ for k in $(seq 1 "$ROUNDS"); do
       theirs_rate=$(taskset -c "$theirs" bash "$WORK/peers/run_lammps.sh" 1 "$STEPS" | rate)
     fi
     n1=$(wc -l <"$out")
-    kill -- "$loop" 2>/dev/null || true
+    # The loop and its running bench, and nothing else: the loop is a process group of its
+    # own (set -m below). A `pkill -f` of the bench's command line also killed a caller whose
+    # own command line held the same text.
+    kill -- "-$loop" 2>/dev/null || true
     wait "$loop" 2>/dev/null || true
-    pkill -f "indentdem bench --bed $BED" 2>/dev/null || true
     # Runs that ended while the peer ran, less the first (it may have started before).
     counted=$(sed -n "$((n0 + 2)),${n1}p" "$out")
     read -r med cnt < <(echo "$counted" | python3 -c '
