@@ -56,7 +56,7 @@ for k in $(seq 1 "$ROUNDS"); do
     fi
     n1=$(wc -l <"$out")
     # The loop and its running bench, and nothing else: the loop is a process group of its
-    # own (set -m below). A `pkill -f` of the bench's command line also killed a caller whose
+    # own (set -m above). A `pkill -f` of the bench's command line also killed a caller whose
     # own command line held the same text.
     kill -- "-$loop" 2>/dev/null || true
     wait "$loop" 2>/dev/null || true
