@@ -577,7 +577,7 @@ impl World {
         } else {
             self.compute_pairs(record, &d2_blocks);
             self.counters.pairs_ns += lap.lap();
-            self.finish(ahead, rest)
+            (self.finish(), Vec::new()) // the last step of a run: no next drift to track
         };
         self.time += dt;
         self.step += 1;
@@ -895,21 +895,16 @@ impl World {
         }
     }
 
-    /// Step 7: per block, add the spills of earlier blocks and the wall contacts (in wall
-    /// order) to the sums of its own contacts (the fixed order of `neighbor::pairs`), and do
-    /// the second half kick with the guard. `ahead`: leave the live
-    /// state as it is and write the next step's first half kick and drift into
-    /// `self.ahead` instead. `rest`: also measure what [`StopCondition::AtRest`] reads.
-    /// Also returns each block's [`Finished::max_d2`].
-    fn finish(&mut self, ahead: bool, rest: bool) -> (Finished, Vec<f64>) {
+    /// Step 7 of a step that does not run ahead: per block, add the spills of earlier
+    /// blocks and the wall contacts (in wall order) to the sums of its own contacts (the
+    /// fixed order of `neighbor::pairs`), and do the second half kick with the guard. (A
+    /// step that runs ahead does its step 7 in [`World::pairs_then_finish`].)
+    fn finish(&mut self) -> Finished {
         let n = self.particles.len();
-        if ahead {
-            self.ahead.resize(n);
-        }
         let (pl, walls, wi, x_ref) = (&self.pairs, &self.walls, &self.wall_index, &self.x_ref);
         let block = pl.block;
         debug_assert_eq!(block, crate::neighbor::pairs::block_size(n), "the energy's blocks are the list's");
-        let c = self.finish_consts(rest);
+        let c = self.finish_consts(false);
         let kernel = self.kernel;
         let p = &mut self.particles;
         let data = ParticleData {
@@ -920,16 +915,7 @@ impl World {
             inv_inertia: &p.inv_inertia,
             radius: &p.radius,
         };
-        let vel: Vec<Velocities> = if ahead {
-            let a = &mut self.ahead;
-            p.v.chunks(block)
-                .zip(p.omega.chunks(block))
-                .zip(a.x.chunks_mut(block).zip(a.v.chunks_mut(block)).zip(a.omega.chunks_mut(block)))
-                .map(|((v, w), ((x, nv), nw))| Velocities::Ahead { v, w, next: NextBlock { x, v: nv, w: nw } })
-                .collect()
-        } else {
-            p.v.chunks_mut(block).zip(p.omega.chunks_mut(block)).map(|(v, w)| Velocities::Kick { v, w }).collect()
-        };
+        let vel = p.v.chunks_mut(block).zip(p.omega.chunks_mut(block)).map(|(v, w)| Velocities::Kick { v, w });
         let jobs: Vec<_> = p.f.chunks_mut(block).zip(p.torque.chunks_mut(block)).zip(vel).enumerate().collect();
         // The blocks' runs are the pair pass's (the same weights), so that a thread
         // finishes the blocks whose sums it has just made (`parallel`).
@@ -941,8 +927,7 @@ impl World {
             |(k, ((f, t), vel))| finish_block(k, block, f, t, vel, &spills[..k], walls, wi, &data, &c, kernel),
         );
         // In block order, so the energy has the bits of Particles::kinetic_energy.
-        let d2 = blocks.iter().map(|b| b.max_d2).collect();
-        (blocks.into_iter().fold(Finished::default(), Finished::then), d2)
+        blocks.into_iter().fold(Finished::default(), Finished::then)
     }
 
     /// Steps 6 and 7 of a step that runs ahead: each block's pair pass and right after it
