@@ -37,28 +37,41 @@ pub fn map_blocks<T: Send, R: Send>(
     if threads <= 1 {
         return items.into_iter().map(work).collect();
     }
-    let left: Vec<AtomicU64> = runs(&items.iter().map(&weight).collect::<Vec<_>>(), threads)
-        .into_iter()
-        .map(|(lo, hi)| AtomicU64::new(pack(lo, hi)))
-        .collect();
+    let own_runs = runs(&items.iter().map(&weight).collect::<Vec<_>>(), threads);
     let todo: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
     let done: Vec<Mutex<Option<R>>> = todo.iter().map(|_| Mutex::new(None)).collect();
-    let run_item = |k: usize| {
+    share_out(&own_runs, |k, _| {
         let item = todo[k].lock().expect("no panic while held").take().expect("taken once");
         *done[k].lock().expect("no panic while held") = Some(work(item));
-    };
+    });
+    done.into_iter().map(|r| r.into_inner().expect("no panic while held").expect("every item done")).collect()
+}
+
+/// The scheduling of [`map_blocks`] and [`map_blocks_then`] on the pool's threads, one per
+/// run of `own_runs`: each thread takes the items of the run of its own index from the
+/// front, in order, then those left of the other runs from their ends, and calls
+/// `visit(k, own)` for each: `own` is `Some(lo)` (the start of k's run) when the thread
+/// has itself done every earlier item of that run, `None` otherwise (an item taken from
+/// another run, or from its own after another thread with the same home took one).
+fn share_out(own_runs: &[(usize, usize)], visit: impl Fn(usize, Option<usize>) + Sync) {
+    let threads = own_runs.len();
+    let left: Vec<AtomicU64> = own_runs.iter().map(|&(lo, hi)| AtomicU64::new(pack(lo, hi))).collect();
     (0..threads).into_par_iter().with_max_len(1).for_each(|_| {
         let home = rayon::current_thread_index().unwrap_or(0) % threads;
+        // Items lo..mine of the own run were all done here, in order (`usize::MAX` once
+        // another thread with the same home took one of them).
+        let (lo, mut mine) = (own_runs[home].0, own_runs[home].0);
         while let Some(k) = take(&left[home], End::First) {
-            run_item(k);
+            let in_order = k == mine;
+            mine = if in_order { k + 1 } else { usize::MAX };
+            visit(k, in_order.then_some(lo));
         }
         for run in (1..threads).map(|d| &left[(home + d) % threads]) {
             while let Some(k) = take(run, End::Last) {
-                run_item(k);
+                visit(k, None);
             }
         }
     });
-    done.into_iter().map(|r| r.into_inner().expect("no panic while held").expect("every item done")).collect()
 }
 
 /// The least share of the work (by weight) whose second stage [`map_blocks_then`] must be
@@ -78,11 +91,14 @@ pub(crate) fn at_once_share(weights: &[usize], needs: &[usize], threads: usize) 
     if threads.min(weights.len()) <= 1 {
         return if total > 0 { 1.0 } else { 0.0 };
     }
-    let at_once: usize = runs(weights, threads.min(weights.len()))
-        .into_iter()
-        .flat_map(|(lo, hi)| (lo..hi).filter(move |&k| needs[k] >= lo))
-        .map(|k| weights[k])
-        .sum();
+    share_in_runs(weights, needs, &runs(weights, threads.min(weights.len())))
+}
+
+/// [`at_once_share`] for the runs `own_runs` of the items.
+fn share_in_runs(weights: &[usize], needs: &[usize], own_runs: &[(usize, usize)]) -> f64 {
+    let total: usize = weights.iter().sum();
+    let at_once: usize =
+        own_runs.iter().flat_map(|&(lo, hi)| (lo..hi).filter(move |&k| needs[k] >= lo)).map(|k| weights[k]).sum();
     if total > 0 {
         at_once as f64 / total as f64
     } else {
@@ -124,7 +140,8 @@ pub fn map_blocks_then<T: Send, S: Send + Sync, O: Send, R: Send>(
         return (unwrap(shared), out);
     }
     let weights: Vec<usize> = items.iter().map(&weight).collect();
-    if at_once_share(&weights, needs, threads) < AT_ONCE_FROM {
+    let own_runs = runs(&weights, threads);
+    if share_in_runs(&weights, needs, &own_runs) < AT_ONCE_FROM {
         // Too few: every first stage, then every second stage (each thread the same run).
         let (shared, own): (Vec<S>, Vec<O>) =
             map_blocks(items.into_iter().enumerate().collect(), |(k, _)| weights[*k], |(k, t)| first(k, t))
@@ -135,35 +152,17 @@ pub fn map_blocks_then<T: Send, S: Send + Sync, O: Send, R: Send>(
             map_blocks(own.into_iter().enumerate().collect(), |(k, _)| weights[*k], |(k, o)| second(k, o, &shared));
         return (unwrap(shared), out);
     }
-    let own_runs = runs(&weights, threads);
-    let left: Vec<AtomicU64> = own_runs.iter().map(|&(lo, hi)| AtomicU64::new(pack(lo, hi))).collect();
     let todo: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
     let done: Vec<Mutex<Option<R>>> = (0..n).map(|_| Mutex::new(None)).collect();
     let kept: Vec<Mutex<Option<O>>> = (0..n).map(|_| Mutex::new(None)).collect();
-    let run_first = |k: usize, then_second: bool| {
+    share_out(&own_runs, |k, own| {
         let item = todo[k].lock().expect("no panic while held").take().expect("taken once");
-        let (s, own) = first(k, item);
+        let (s, o) = first(k, item);
         let _ = shared[k].set(s);
-        if then_second {
-            *done[k].lock().expect("no panic while held") = Some(second(k, own, &shared));
+        if own.is_some_and(|lo| needs[k] >= lo) {
+            *done[k].lock().expect("no panic while held") = Some(second(k, o, &shared));
         } else {
-            *kept[k].lock().expect("no panic while held") = Some(own);
-        }
-    };
-    (0..threads).into_par_iter().with_max_len(1).for_each(|_| {
-        let home = rayon::current_thread_index().unwrap_or(0) % threads;
-        // Items lo..mine of the own run were all done here, in order (`usize::MAX` once
-        // another thread with the same home took one of them).
-        let (lo, mut mine) = (own_runs[home].0, own_runs[home].0);
-        while let Some(k) = take(&left[home], End::First) {
-            let in_order = k == mine;
-            mine = if in_order { k + 1 } else { usize::MAX };
-            run_first(k, in_order && needs[k] >= lo);
-        }
-        for run in (1..threads).map(|d| &left[(home + d) % threads]) {
-            while let Some(k) = take(run, End::Last) {
-                run_first(k, false);
-            }
+            *kept[k].lock().expect("no panic while held") = Some(o);
         }
     });
     let waiting: Vec<usize> = (0..n).filter(|&k| kept[k].lock().expect("no panic while held").is_some()).collect();
