@@ -9,9 +9,10 @@
 //! the block's spills). A pair's result depends only on its own inputs, and the sums
 //! have a fixed order, so neither the packing nor the thread count changes a bit.
 //!
-//! The same code is compiled three times: for AVX-512, for AVX2, and portably (whatever
-//! the build target has); [`PairKernel::best`] picks the widest the CPU supports at run
-//! time. All three give identical results (`tests/batched_law_is_the_scalar_law.rs`).
+//! The same code is compiled three times: for AVX-512 (its pick; the law as with AVX2, see
+//! [`block_avx512`]), for AVX2, and portably (whatever the build target has);
+//! [`PairKernel::best`] picks the widest the CPU supports at run time. All three give
+//! identical results (`tests/batched_law_is_the_scalar_law.rs`).
 
 use super::pairs::{Pair, PairList, Spill, Spills};
 use crate::contact::batch::{evaluate_lanes, LawConsts, PairLanes};
@@ -27,7 +28,7 @@ pub enum PairKernel {
     Portable,
     /// Compiled with AVX2 (x86-64).
     Avx2,
-    /// Compiled with AVX-512F (x86-64).
+    /// The pick compiled with AVX-512F, the law with AVX2 (x86-64; see [`block_avx512`]).
     Avx512,
 }
 
@@ -37,16 +38,7 @@ impl PairKernel {
 
     /// The widest kernel this CPU runs.
     pub fn best() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                return PairKernel::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return PairKernel::Avx2;
-            }
-        }
-        PairKernel::Portable
+        PairKernel::ALL.into_iter().find(|k| k.available()).unwrap_or(PairKernel::Portable)
     }
 
     /// Whether this CPU can run the kernel.
@@ -56,7 +48,12 @@ impl PairKernel {
             #[cfg(target_arch = "x86_64")]
             PairKernel::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
             #[cfg(target_arch = "x86_64")]
-            PairKernel::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            PairKernel::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512dq")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+                    && std::arch::is_x86_feature_detected!("avx2")
+            }
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -325,10 +322,26 @@ struct Block<'a> {
     size: usize,
 }
 
+/// The AVX-512 pair pass: the pick with AVX-512 ([`pick_avx512`], a call per segment), the
+/// batch with AVX2, whose 256-bit vectors the law's lanes then fill two at a time. With the
+/// whole pass compiled for AVX-512 (the law on 512-bit vectors), on the Xeon Ice Lake-SP
+/// machine measured (1 thread, the 29 000 bed, the kernels alternating every 20 steps in one
+/// process, 6 runs of 1 200 steps each): the step took 1.17x the time of the AVX2 kernel's
+/// (1.14–1.18); with the law on AVX2 and the pick still inlined with AVX-512 features,
+/// 1.19x. As now: 0.979x the AVX2 kernel's (median of 10 runs, 0.937–1.029; 2 threads 0.978x,
+/// 6 runs; the 319 000 bed 0.986x, 5 runs). The same bits.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+#[target_feature(enable = "avx2")]
 unsafe fn block_avx512<const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
     block::<true, true, PREFETCH>(b, inp)
+}
+
+/// [`pick`] compiled with AVX-512 ([`pick8_avx512`]), for [`block_avx512`].
+/// Callers must run where AVX-512F, DQ and VL are available.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+unsafe fn pick_avx512(b: &Block, inp: &PairInputs, k0: usize, k1: usize, picked: &mut [u32], n: usize) -> usize {
+    pick::<true, true>(b, inp, k0, k1, picked, n)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -340,7 +353,7 @@ unsafe fn block_avx2<const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
 /// How many pairs the pass picks before it evaluates the picked ones (see [`block`]).
 const SEGMENT: usize = 256;
 
-/// `HW`: the AVX-512 compilation (its pick and rows); `VEX`: the AVX2 or AVX-512
+/// `HW`: the AVX-512 compilation (its pick, [`pick_avx512`]); `VEX`: the AVX2 or AVX-512
 /// compilation (the AVX2 pick when not `HW`, and how the batch reads its inputs, see
 /// [`each`]).
 ///
@@ -367,7 +380,14 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
     let mut n = 0;
     let len = b.pairs.len();
     for k0 in (0..len).step_by(SEGMENT) {
-        n = pick::<HW, VEX>(b, inp, k0, (k0 + SEGMENT).min(len), &mut picked, n);
+        let k1 = (k0 + SEGMENT).min(len);
+        n = match HW {
+            // SAFETY: HW is set only in the AVX-512 build, which runs only where the CPU has
+            // AVX-512F, DQ and VL (`PairKernel::available`).
+            #[cfg(target_arch = "x86_64")]
+            true => unsafe { pick_avx512(b, inp, k0, k1, &mut picked, n) },
+            _ => pick::<HW, VEX>(b, inp, k0, k1, &mut picked, n),
+        };
         let full = n - n % W;
         for c in (0..full).step_by(W) {
             if PREFETCH {
@@ -376,7 +396,7 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
                 }
             }
             let idx: [usize; W] = from_fn(|l| picked[c + l] as usize);
-            batch::<HW, VEX>(b, inp, sums, &idx, W);
+            batch::<VEX>(b, inp, sums, &idx, W);
         }
         picked.copy_within(full..n, 0);
         n -= full;
@@ -384,7 +404,7 @@ fn block<const HW: bool, const VEX: bool, const PREFETCH: bool>(b: &mut Block, i
     if n > 0 {
         // Padding lanes repeat a real pair; they are not written back.
         let idx: [usize; W] = from_fn(|l| picked[if l < n { l } else { 0 }] as usize);
-        batch::<HW, VEX>(b, inp, sums, &idx, n);
+        batch::<VEX>(b, inp, sums, &idx, n);
     }
     for ((s, f), t) in sums.iter_mut().zip(&mut *b.f).zip(&mut *b.t) {
         (*f, *t) = (Vec3::new(s.f[0], s.f[1], s.f[2]), Vec3::new(s.t[0], s.t[1], s.t[2]));
@@ -525,11 +545,11 @@ fn touching_lanes(chunk: &[Pair; W], mut near: u8, x: &[Vec3], radius: &[f64]) -
 /// (10 rounds), the same bits.
 ///
 /// It has no `#[target_feature]` of its own (Rust refuses `#[inline(always)]` with one) so
-/// that it is inlined into `block_avx512`, whose AVX-512 its intrinsics then use: as a
+/// that it is inlined into [`pick_avx512`], whose AVX-512 its intrinsics then use: as a
 /// call of its own (`#[inline]` and the feature) it took 14.6 % of the step's samples, with
 /// a frame of six saved registers per eight pairs; inlined, the pair pass took 0.972x
 /// the time (`benches/ab_steps.sh`, 16 rounds on the 29 000 bed), the same bits.
-/// Callers must run where AVX-512F is available: only `block::<true, ..>` calls it.
+/// Callers must run where AVX-512F is available: only `pick::<true, ..>` calls it.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn pick8_avx512(
@@ -673,17 +693,15 @@ impl Row4 for ContactHistory {
     }
 }
 
-/// The four numbers of each `a[s[l]]` as four lanes: by [`rows4_avx512`] in the AVX-512
-/// build (`HW`), by [`rows4_avx2`] in the AVX2 build (`VEX`), else by field reads.
-/// Callers must set `HW` only where AVX-512F is available and `VEX` only where AVX2 is,
-/// and have `s[l] < a.len()` for every lane.
+/// The four numbers of each `a[s[l]]` as four lanes: by [`rows4_avx2`] in the AVX2 and
+/// AVX-512 builds (`VEX`), else by field reads.
+/// Callers must set `VEX` only where AVX2 is available, and have `s[l] < a.len()` for
+/// every lane.
 #[inline(always)]
-unsafe fn rows4<const HW: bool, const VEX: bool, T: Row4>(a: &[T], s: &[usize; W]) -> [L; 4] {
+unsafe fn rows4<const VEX: bool, T: Row4>(a: &[T], s: &[usize; W]) -> [L; 4] {
     #[cfg(target_arch = "x86_64")]
-    match (HW, VEX) {
-        (true, _) => return rows4_avx512(a, s),
-        (false, true) => return rows4_avx2(a, s),
-        _ => {}
+    if VEX {
+        return rows4_avx2(a, s);
     }
     let rows: [[f64; 4]; W] = from_fn(|l| a[s[l]].numbers());
     from_fn(|c| L(from_fn(|l| rows[l][c])))
@@ -732,37 +750,8 @@ fn each<'a, const VEX: bool>(at: impl Fn(usize) -> &'a f64) -> [f64; W] {
 }
 
 /// The lanes of `a[s[l]]`: for each slot one 256-bit load (its x, y, z and the next
-/// vector's x, unused), then a transpose of the eight rows (4 inserts, 4 unpacks and 3
-/// permutes), instead of 24 scalar loads into lanes ([`each`]: 12 of them with a shuffle,
-/// and 9 inserts). Used for x, v and ω in the AVX-512 pick and batch: on the Skylake-SP
-/// machine measured, the step took 0.88x the time (`benches/ab_steps.sh`, 16 rounds on the
-/// 29 000 bed; 0.88x with the builds' order swapped, 12 rounds), the same bits.
-/// Callers must run where AVX-512F is available, with `s[l] + 1 < a.len()` for every lane.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn rows3_avx512(a: &[Vec3], s: &[usize; W]) -> V3 {
-    use std::arch::x86_64::*;
-    const _: () = assert!(std::mem::size_of::<Vec3>() == 24 && std::mem::align_of::<Vec3>() == 8);
-    let at = |l: usize| a.as_ptr().add(s[l]) as *const f64;
-    // r_k = [x y z · of slot k | x y z · of slot k + 4].
-    let row =
-        |k: usize| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(_mm256_loadu_pd(at(k))), _mm256_loadu_pd(at(k + 4)));
-    let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
-    // Per 128-bit quarter: [x0 x1 z0 z1 x4 x5 z4 z5], [y0 y1 · · y4 y5 · ·], and the same of 2, 3, 6, 7.
-    let (xz01, y01) = (_mm512_unpacklo_pd(r0, r1), _mm512_unpackhi_pd(r0, r1));
-    let (xz23, y23) = (_mm512_unpacklo_pd(r2, r3), _mm512_unpackhi_pd(r2, r3));
-    let first = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
-    let second = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
-    let lanes = |v: __m512d| L(std::mem::transmute::<__m512d, [f64; W]>(v));
-    V3 {
-        x: lanes(_mm512_permutex2var_pd(xz01, first, xz23)),
-        y: lanes(_mm512_permutex2var_pd(y01, first, y23)),
-        z: lanes(_mm512_permutex2var_pd(xz01, second, xz23)),
-    }
-}
-
-/// [`rows3_avx512`] with AVX2: the same 256-bit rows, transposed four at a time
-/// ([`four_rows_avx2`]); used for x, v and ω in the AVX2 batch. With
+/// vector's x, unused), transposed four at a time ([`four_rows_avx2`]), instead of 24
+/// scalar loads into lanes ([`each`]); used for x, v and ω in the AVX2 and AVX-512 batch. With
 /// `PAIR_KERNEL=avx2` on the Skylake-SP machine measured, the step took 0.944x the time
 /// (`benches/ab_steps.sh`, 10 rounds on the 29 000 bed; 0.927x with the order swapped), the
 /// same bits; callgrind counts 10.9 % fewer instructions per step.
@@ -800,37 +789,9 @@ unsafe fn four_rows_avx2<T>(a: &[T], s: &[usize; W], h: usize) -> [std::arch::x8
 }
 
 /// The four `f64` of each `a[s[l]]` (a record of 32 bytes), as four lanes: one 256-bit load
-/// per record and a transpose of the eight rows (4 inserts, 4 unpacks and 4 permutes), as
-/// [`rows3_avx512`] with the fourth number used. Reads the pairs' constants (a
-/// [`PairConst`], `repr(C)`: f_ce, c_n, c_t, lever) and their histories (a
+/// per record, transposed four at a time ([`four_rows_avx2`]). Reads the pairs' constants
+/// (a [`PairConst`], `repr(C)`: f_ce, c_n, c_t, lever) and their histories (a
 /// [`ContactHistory`], `repr(C)`: δ_max, spring x, y, z).
-/// Callers must run where AVX-512F is available, with `s[l] < a.len()` for every lane.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn rows4_avx512<T: Row4>(a: &[T], s: &[usize; W]) -> [L; 4] {
-    use std::arch::x86_64::*;
-    let at = |l: usize| a.as_ptr().add(s[l]) as *const f64;
-    // r_k = [the four numbers of element k | those of element k + 4]; below, for the
-    // constants, f: f_ce, n: c_n, t: c_t, l: lever.
-    let row =
-        |k: usize| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(_mm256_loadu_pd(at(k))), _mm256_loadu_pd(at(k + 4)));
-    let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
-    // Per 128-bit quarter: [f0 f1 t0 t1 f4 f5 t4 t5] (t: c_t), [n0 n1 l0 l1 n4 n5 l4 l5] (n: c_n,
-    // l: lever), and the same of 2, 3, 6, 7.
-    let (ft01, nl01) = (_mm512_unpacklo_pd(r0, r1), _mm512_unpackhi_pd(r0, r1));
-    let (ft23, nl23) = (_mm512_unpacklo_pd(r2, r3), _mm512_unpackhi_pd(r2, r3));
-    let first = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
-    let second = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
-    let lanes = |v: __m512d| L(std::mem::transmute::<__m512d, [f64; W]>(v));
-    [
-        lanes(_mm512_permutex2var_pd(ft01, first, ft23)),
-        lanes(_mm512_permutex2var_pd(nl01, first, nl23)),
-        lanes(_mm512_permutex2var_pd(ft01, second, ft23)),
-        lanes(_mm512_permutex2var_pd(nl01, second, nl23)),
-    ]
-}
-
-/// [`rows4_avx512`] with AVX2: four rows at a time ([`four_rows_avx2`]).
 /// Callers must run where AVX2 is available, with `s[l] < a.len()` for every lane.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
@@ -901,13 +862,7 @@ fn prefetch_pair(b: &Block, inp: &PairInputs, k: usize) {
 /// Gather the pairs `idx` into lanes, evaluate, and write back the first `n` lanes: their
 /// histories, and their forces and torques into the block's `sums` or its spills.
 #[inline(always)]
-fn batch<const HW: bool, const VEX: bool>(
-    b: &mut Block,
-    inp: &PairInputs,
-    sums: &mut [Sums],
-    idx: &[usize; W],
-    n: usize,
-) {
+fn batch<const VEX: bool>(b: &mut Block, inp: &PairInputs, sums: &mut [Sums], idx: &[usize; W], n: usize) {
     debug_assert!(idx.iter().all(|&k| k < b.pairs.len()));
     // SAFETY: every index is one of the block's pairs: `pick` appends only k < k1 <= the
     // block's pair count (asserted there), and `block` passes only what `pick` appended.
@@ -934,12 +889,12 @@ fn batch<const HW: bool, const VEX: bool>(
     // builds (`rows4`), not a gather instruction per number, which the compiler makes of
     // field reads.
     debug_assert_eq!((b.konst.len(), b.hist.len()), (b.pairs.len(), b.pairs.len()));
-    // SAFETY: HW (VEX) is set only in the AVX-512 (AVX2 or AVX-512) build. Every index is
+    // SAFETY: VEX is set only in the AVX2 and AVX-512 builds. Every index is
     // below the block's pair count (as for `pr` above: `pick` appends no other), which is the
     // length of `konst` and of `hist`: `evaluate_pairs` checks that the list's arrays are as
     // long and cuts them into blocks alike.
-    let [f_ce, c_n, c_t, lever] = unsafe { rows4::<HW, VEX, _>(b.konst, idx) };
-    let [delta_max, spring_x, spring_y, spring_z] = unsafe { rows4::<HW, VEX, _>(b.hist, idx) };
+    let [f_ce, c_n, c_t, lever] = unsafe { rows4::<VEX, _>(b.konst, idx) };
+    let [delta_max, spring_x, spring_y, spring_z] = unsafe { rows4::<VEX, _>(b.hist, idx) };
     // x, v and ω: one 256-bit load per vector in the AVX-512 and AVX2 builds when every slot
     // is below the last (the rows also read the next vector's x). Not through the closure
     // `of`: a closure does not get `block_avx512`'s (`block_avx2`'s) target features, and
@@ -953,16 +908,7 @@ fn batch<const HW: bool, const VEX: bool>(
         // Direct calls, not through a closure: a closure that the compiler does not inline
         // (as it did not once `batch` grew) lacks the target features and calls each
         // intrinsic out of line (the step took 3x as long).
-        if HW && fits {
-            // SAFETY: HW is set only in the AVX-512 build; every slot and the next are in x, v, ω.
-            unsafe {
-                (
-                    [rows3_avx512(inp.x, &i), rows3_avx512(inp.x, &j)],
-                    [rows3_avx512(inp.v, &i), rows3_avx512(inp.v, &j)],
-                    [rows3_avx512(inp.omega, &i), rows3_avx512(inp.omega, &j)],
-                )
-            }
-        } else if fits {
+        if fits {
             // SAFETY: VEX is set only in the AVX2 and AVX-512 builds; the slots as above.
             unsafe {
                 (
@@ -1414,10 +1360,8 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_rows_are_the_vectors() {
-        let kernels: Vec<PairKernel> =
-            [PairKernel::Avx512, PairKernel::Avx2].into_iter().filter(|k| k.available()).collect();
-        if kernels.is_empty() {
-            eprintln!("neither AVX-512 nor AVX2 on this CPU: nothing to compare");
+        if !PairKernel::Avx2.available() {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
             return;
         }
         let mut rng = seeded_rng(9);
@@ -1429,18 +1373,12 @@ mod tests {
         let slot_sets = [[0, 1, 2, 3, 4, 5, 6, 7], [38, 0, 38, 5, 6, 6, 1, 37], [7, 6, 5, 4, 3, 2, 1, 0]];
         let random: Vec<[usize; W]> =
             (0..50).map(|_| from_fn(|_| (uniform(&mut rng) * (n - 1) as f64) as usize)).collect();
-        for (kernel, s) in kernels.iter().flat_map(|k| slot_sets.iter().chain(&random).map(move |s| (k, s))) {
-            // SAFETY: the CPU has the kernel's instructions (checked above); every slot is
-            // below n − 1.
-            let v = unsafe {
-                match kernel {
-                    PairKernel::Avx512 => rows3_avx512(&a, s),
-                    _ => rows3_avx2(&a, s),
-                }
-            };
+        for s in slot_sets.iter().chain(&random) {
+            // SAFETY: the CPU has AVX2 (checked above); every slot is below n − 1.
+            let v = unsafe { rows3_avx2(&a, s) };
             for (l, &slot) in s.iter().enumerate() {
                 let got = [v.x.0[l], v.y.0[l], v.z.0[l]].map(f64::to_bits);
-                assert_eq!(got, a[slot].to_array().map(f64::to_bits), "{kernel:?}: lane {l}, slot {slot}");
+                assert_eq!(got, a[slot].to_array().map(f64::to_bits), "lane {l}, slot {slot}");
             }
         }
     }
@@ -1458,19 +1396,17 @@ mod tests {
         konst[6] = PairConst { f_ce: -0.0, c_n: f64::INFINITY, c_t: f64::MIN_POSITIVE / 4.0, lever: -1.0 };
         let slot_sets = [[0, 1, 2, 3, 4, 5, 6, 7], [39, 0, 39, 5, 6, 6, 1, 38], [39, 38, 37, 36, 35, 34, 33, 32]];
         let random: Vec<[usize; W]> = (0..50).map(|_| from_fn(|_| ((u() + 0.5) * n as f64) as usize)).collect();
-        let kernels = [PairKernel::Avx512, PairKernel::Avx2].into_iter().filter(|k| k.available());
-        for (kernel, s) in kernels.flat_map(|k| slot_sets.iter().chain(&random).map(move |s| (k, s))) {
-            // SAFETY: the CPU has the kernel's instructions (filtered above); every slot is below n.
-            let lanes = unsafe {
-                match kernel {
-                    PairKernel::Avx512 => rows4_avx512(&konst, s),
-                    _ => rows4_avx2(&konst, s),
-                }
-            };
+        if !PairKernel::Avx2.available() {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        }
+        for s in slot_sets.iter().chain(&random) {
+            // SAFETY: the CPU has AVX2 (checked above); every slot is below n.
+            let lanes = unsafe { rows4_avx2(&konst, s) };
             for (l, &k) in s.iter().enumerate() {
                 let got = lanes.map(|v| v.0[l].to_bits());
                 let c = konst[k];
-                assert_eq!(got, [c.f_ce, c.c_n, c.c_t, c.lever].map(f64::to_bits), "{kernel:?}: lane {l}, pair {k}");
+                assert_eq!(got, [c.f_ce, c.c_n, c.c_t, c.lever].map(f64::to_bits), "lane {l}, pair {k}");
             }
         }
     }
