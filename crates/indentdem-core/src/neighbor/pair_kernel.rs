@@ -326,10 +326,11 @@ struct Block<'a> {
 /// batch with AVX2, whose 256-bit vectors the law's lanes then fill two at a time. With the
 /// whole pass compiled for AVX-512 (the law on 512-bit vectors), on the Xeon Ice Lake-SP
 /// machine measured (1 thread, the 29 000 bed, the kernels alternating every 20 steps in one
-/// process, 6 runs of 1 200 steps each): the step took 1.17x the time of the AVX2 kernel's
-/// (1.14–1.18); with the law on AVX2 and the pick still inlined with AVX-512 features,
-/// 1.19x. As now: 0.979x the AVX2 kernel's (median of 10 runs, 0.937–1.029; 2 threads 0.978x,
-/// 6 runs; the 319 000 bed 0.986x, 5 runs). The same bits.
+/// process, 6 runs of 200 steps per kernel): the step took 1.17x the time of the AVX2 kernel's
+/// (1.14–1.18); with the AVX2 pick but the whole pass still compiled for AVX-512, 1.19x (so
+/// the law on 512-bit vectors is what costs); with the whole pass as the AVX2 kernel's and
+/// only step 7 with AVX-512, 0.991x. As now: 0.979x the AVX2 kernel's (median of 10 runs,
+/// 0.937–1.029; 2 threads 0.978x, 6 runs; the 319 000 bed 0.986x, 5 runs). The same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn block_avx512<const PREFETCH: bool>(b: &mut Block, inp: &PairInputs) {
