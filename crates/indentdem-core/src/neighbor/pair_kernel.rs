@@ -1355,9 +1355,9 @@ mod tests {
         }
     }
 
-    /// The 256-bit rows and their transposes (AVX-512 and AVX2) give every lane's vector,
-    /// the same bits as reading it: repeated slots, neighbours, the last slot allowed
-    /// (`n − 2`), and NaN.
+    /// The AVX2 rows and their transposes (read by the AVX2 and AVX-512 batch) give every
+    /// lane's vector, the same bits as reading it: repeated slots, neighbours, the last slot
+    /// allowed (`n − 2`), and NaN.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_rows_are_the_vectors() {
