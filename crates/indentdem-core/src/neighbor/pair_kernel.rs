@@ -803,11 +803,11 @@ unsafe fn rows4_avx2<T: Row4>(a: &[T], s: &[usize; W]) -> [L; 4] {
     [lanes(f0, f1), lanes(n0, n1), lanes(t0, t1), lanes(l0, l1)]
 }
 
-/// How many pairs ahead of the AVX-512 pick [`prefetch_streams`] asks for the pair records
-/// and the pairs' constants.
+/// How many pairs ahead of the vector picks (AVX-512 and AVX2) [`prefetch_streams`] asks
+/// for the pair records and the pairs' constants.
 const STREAM_AHEAD: (usize, usize) = (48, 24);
 
-/// Ask for the cache lines of the pair records (48 B each) and the pairs' constants (32 B)
+/// Ask for the cache lines of the pair records (16 B each) and the pairs' constants (32 B)
 /// of eight pairs [`STREAM_AHEAD`] places ahead of pair `k0` (a hint: it reads nothing and
 /// changes nothing). Both arrays are read in order, so the hardware prefetchers should
 /// fetch them, yet the pass stalled on their loads: on the 29 000 bed, with the AVX-512
